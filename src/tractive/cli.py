@@ -1,0 +1,151 @@
+"""The ``tractive`` command line: thin over the Python API, no physics here.
+
+Exit status: 0 success; 2 invalid input (a bad option, file, parameter or unknown name);
+3 infeasible demand (the hardware cannot do what is asked); 1 an internal error. Errors print
+one line on stderr; ``--debug`` shows the traceback as well.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import traceback
+
+import click
+
+from . import __version__
+from .errors import TractiveError
+
+__all__ = ["main", "cli"]
+
+EXIT_OK = 0
+EXIT_INTERNAL_ERROR = 1
+
+
+class _Group(click.Group):
+    """Click group that turns tractive's errors into one line on stderr and an exit status."""
+
+    def invoke(self, ctx):
+        debug = bool(ctx.params.get("debug")) or "--debug" in sys.argv[1:]
+        try:
+            return super().invoke(ctx)
+        except TractiveError as exc:
+            if debug:
+                traceback.print_exc()
+            click.echo(f"error: {exc}", err=True)
+            ctx.exit(exc.exit_code)
+        except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
+            raise
+        except Exception as exc:  # noqa: BLE001 - the last line of defence of the command line
+            if debug:
+                traceback.print_exc()
+            click.echo(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)", err=True)
+            ctx.exit(EXIT_INTERNAL_ERROR)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="tractive")
+@click.option("--debug", is_flag=True, help="Show the traceback of an error.")
+def cli(debug: bool) -> None:
+    """tractive: electric-vehicle drivetrain energy simulation."""
+
+
+def _format_summary(result) -> str:
+    s = result.summary
+    kwh = 3.6e6
+    rows = [
+        ("scenario", s["scenario"], ""),
+        ("duration", f"{s['duration_s']:.1f}", "s"),
+        ("time step / gain method", f"{s['time_step_s']:g} / {s['gain_method']}", "s / -"),
+        ("shaft work, motoring", f"{s['motor_shaft_energy_motoring_j'] / kwh:.4f}", "kWh"),
+        ("shaft work, regenerating", f"{s['motor_shaft_energy_regen_j'] / kwh:.4f}", "kWh"),
+        ("battery chemical energy (net)", f"{s['battery_chemical_energy_j'] / kwh:.4f}", "kWh"),
+        ("battery terminal energy (net)", f"{s['battery_terminal_energy_j'] / kwh:.4f}", "kWh"),
+        ("motor copper loss", f"{s['motor_copper_loss_j'] / kwh:.4f}", "kWh"),
+        ("battery internal loss", f"{s['battery_internal_loss_j'] / kwh:.4f}", "kWh"),
+        ("converter loss", f"{s['converter_loss_j'] / kwh:.4f}", "kWh"),
+        ("energy balance residual", f"{s['energy_balance_residual_j'] / kwh:+.5f} ({100 * s['energy_balance_residual_relative']:+.3f} %)", "kWh"),
+        ("converter gain K, mean (closed form)", f"{s['converter_gain_mean']:.3f} ({s['converter_gain_exact_mean']:.3f})", "-"),
+        ("battery-voltage error at t = 0", f"{s['battery_voltage_error_initial_v']:.1f}", "V"),
+        ("battery-voltage error after start-up, max |.|", f"{s['battery_voltage_error_settled_max_abs_v']:.2f}", "V"),
+        ("motor current min / max", f"{s['motor_current_min_a']:.1f} / {s['motor_current_max_a']:.1f}", "A"),
+        ("SOC start -> end", f"{s['soc_start']:.4f} -> {s['soc_end']:.4f}", "-"),
+    ]
+    width = max(len(r[0]) for r in rows)
+    return "\n".join(f"  {name:<{width}}  {value} {unit}".rstrip() for name, value, unit in rows)
+
+
+def _run_and_write(name: str, out: str | None, time_step: float, gain: str, force: bool, figures: bool,
+                   as_json: bool) -> None:
+    from .scenarios import run_scenario
+
+    result = run_scenario(name, time_step_s=time_step, gain=gain)
+    written = []
+    if out is not None:
+        written = result.save(out, overwrite=force, figures=figures)
+    if as_json:
+        click.echo(json.dumps(result.summary, indent=2))
+        return
+    click.echo(_format_summary(result))
+    if written:
+        click.echo(f"wrote {len(written)} files to {out}")
+
+
+_common = [
+    click.option("--out", "out", type=click.Path(file_okay=False), default=None,
+                 help="Folder for summary.json, timeseries.csv, ledger.csv and the figures."),
+    click.option("--time-step", type=float, default=0.01, show_default=True, help="Sampling step [s]."),
+    click.option("--gain", type=click.Choice(["pi", "exact"]), default="pi", show_default=True,
+                 help="Converter gain from the PI loop (as the paper) or from its closed form."),
+    click.option("--force", is_flag=True, help="Replace files already in the output folder."),
+    click.option("--no-figures", is_flag=True, help="Skip the PNG figures."),
+    click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout."),
+]
+
+
+def _with_common(f):
+    for option in reversed(_common):
+        f = option(f)
+    return f
+
+
+@cli.command("paper")
+@_with_common
+def paper_cmd(out, time_step, gain, force, no_figures, as_json):
+    """Run the paper's case (Mercedes-Benz C-Class, section 4) and write its results."""
+    _run_and_write("paper", out, time_step, gain, force, not no_figures, as_json)
+
+
+@cli.command("scenario")
+@click.argument("name")
+@_with_common
+def scenario_cmd(name, out, time_step, gain, force, no_figures, as_json):
+    """Run a built-in scenario by NAME (see `tractive scenarios`)."""
+    _run_and_write(name, out, time_step, gain, force, not no_figures, as_json)
+
+
+@cli.command("scenarios")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list.")
+def scenarios_cmd(as_json):
+    """List the built-in scenarios."""
+    from .scenarios import get_scenario, list_scenarios
+
+    items = [{"name": n, "description": get_scenario(n).description} for n in list_scenarios()]
+    if as_json:
+        click.echo(json.dumps(items, indent=2))
+    else:
+        for item in items:
+            click.echo(f"{item['name']:<16} {item['description']}")
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``tractive`` command; returns the exit status."""
+    try:
+        cli.main(args=argv, prog_name="tractive", standalone_mode=True)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return EXIT_OK
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,121 @@
+"""Permanent-magnet DC motor (Ramasamy et al., eqs. 9-11).
+
+The motor is driven backwards from the demand: the torque demand sets the armature current
+(eq. 9, ``T = Km I``), the speed demand sets the back-EMF (eq. 10, ``V_dev = Km omega``), and the
+terminal voltage follows from the armature circuit (eq. 11, ``V_H = I_H Ra + L_H dI_H/dt + V_dev``).
+
+Power at the terminals splits exactly into shaft power ``T omega``, copper loss ``I^2 Ra`` and
+the rate of change of the energy stored in the armature inductance ``L I dI/dt``:
+``V_H I_H = T omega + I^2 Ra + L I dI/dt``. Every function here is pure and vectorised.
+
+Sign convention: speed and torque positive in the forward direction; current positive when it
+produces positive torque; power into the motor terminals positive (motoring).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .validation import Validated, quantity
+
+__all__ = [
+    "PMDCMotor",
+    "armature_current_a",
+    "developed_torque_n_m",
+    "back_emf_v",
+    "terminal_voltage_v",
+    "copper_loss_w",
+    "inductor_power_w",
+    "shaft_power_w",
+    "steady_state_speed_rad_per_s",
+]
+
+
+@dataclass(frozen=True)
+class PMDCMotor(Validated):
+    """Parameters of a permanent-magnet DC motor.
+
+    The torque constant and the back-EMF constant of a PMDC machine are the same number in SI
+    units (N m/A = V s/rad), the paper's ``Km``.
+    """
+
+    motor_constant_v_s_per_rad: float = quantity(
+        "V s/rad", gt=0.0, description="Torque and back-EMF constant Km (N m/A = V s/rad), eqs. 9-10"
+    )
+    armature_resistance_ohm: float = quantity("ohm", ge=0.0, description="Armature resistance Ra, eq. 11")
+    armature_inductance_h: float = quantity("H", ge=0.0, description="Armature inductance L_H, eq. 11")
+
+
+def armature_current_a(torque_n_m, motor_constant_v_s_per_rad):
+    """Armature current for a torque demand, eq. 9 solved for the current [A].
+
+    Parameters
+    ----------
+    torque_n_m
+        Developed torque [N m].
+    motor_constant_v_s_per_rad
+        Motor constant Km [N m/A].
+    """
+    return np.asarray(torque_n_m, dtype=float) / motor_constant_v_s_per_rad
+
+
+def developed_torque_n_m(current_a, motor_constant_v_s_per_rad):
+    """Developed torque ``T = Km I_arm`` [N m], eq. 9."""
+    return motor_constant_v_s_per_rad * np.asarray(current_a, dtype=float)
+
+
+def back_emf_v(speed_rad_per_s, motor_constant_v_s_per_rad):
+    """Developed (back-EMF) voltage ``V_dev = Km omega`` [V], eq. 10."""
+    return motor_constant_v_s_per_rad * np.asarray(speed_rad_per_s, dtype=float)
+
+
+def terminal_voltage_v(
+    current_a, current_rate_a_per_s, speed_rad_per_s, motor_constant_v_s_per_rad, armature_resistance_ohm,
+    armature_inductance_h,
+):
+    """Motor terminal voltage ``V_H = I_H Ra + L_H dI_H/dt + Km omega`` [V], eq. 11.
+
+    Parameters
+    ----------
+    current_a
+        Armature current I_H [A].
+    current_rate_a_per_s
+        Its rate of change dI_H/dt [A/s].
+    speed_rad_per_s
+        Shaft speed omega [rad/s].
+    """
+    i = np.asarray(current_a, dtype=float)
+    return (
+        i * armature_resistance_ohm
+        + armature_inductance_h * np.asarray(current_rate_a_per_s, dtype=float)
+        + back_emf_v(speed_rad_per_s, motor_constant_v_s_per_rad)
+    )
+
+
+def copper_loss_w(current_a, armature_resistance_ohm):
+    """Armature copper loss ``I^2 Ra`` [W] (never negative)."""
+    i = np.asarray(current_a, dtype=float)
+    return i * i * armature_resistance_ohm
+
+
+def inductor_power_w(current_a, current_rate_a_per_s, armature_inductance_h):
+    """Power into the armature inductance ``L I dI/dt`` [W] (the rate of change of ``L I^2 / 2``)."""
+    return armature_inductance_h * np.asarray(current_a, dtype=float) * np.asarray(current_rate_a_per_s, dtype=float)
+
+
+def shaft_power_w(torque_n_m, speed_rad_per_s):
+    """Mechanical shaft power ``T omega`` [W]: positive motoring, negative regenerating."""
+    return np.asarray(torque_n_m, dtype=float) * np.asarray(speed_rad_per_s, dtype=float)
+
+
+def steady_state_speed_rad_per_s(voltage_v, torque_n_m, motor_constant_v_s_per_rad, armature_resistance_ohm):
+    """Steady-state speed of a PMDC motor at a terminal voltage and load torque [rad/s].
+
+    With ``dI/dt = 0``, eqs. 9-11 give ``omega = (V - Ra T / Km) / Km``: the classic linear
+    speed-torque line of a DC machine, with no-load speed ``V / Km`` and stall torque
+    ``Km V / Ra``.
+    """
+    current = armature_current_a(torque_n_m, motor_constant_v_s_per_rad)
+    return (np.asarray(voltage_v, dtype=float) - armature_resistance_ohm * current) / motor_constant_v_s_per_rad
