@@ -1,0 +1,66 @@
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from tractive import motor
+from tractive.errors import InvalidInputError
+
+
+def test_torque_and_current_are_proportional():
+    # eq. 9: T = Km I
+    assert motor.armature_current_a(550.0, 3.0) == pytest.approx(550.0 / 3.0)
+    assert motor.developed_torque_n_m(100.0, 2.5) == pytest.approx(250.0)
+
+
+def test_back_emf():
+    # eq. 10: 3000 rpm = 314.159 rad/s, Km 0.5 V s/rad -> 157.08 V
+    assert motor.back_emf_v(3000 * 2 * np.pi / 60, 0.5) == pytest.approx(157.0796, rel=1e-6)
+
+
+def test_dc_motor_steady_state():
+    # A 48 V motor, Km 0.2, Ra 0.05 Ohm, carrying 10 N m at steady state: I = 50 A,
+    # omega = (48 - 50 * 0.05) / 0.2 = 227.5 rad/s, and eq. 11 with dI/dt = 0 gives back 48 V.
+    w = motor.steady_state_speed_rad_per_s(48.0, 10.0, 0.2, 0.05)
+    assert w == pytest.approx(227.5)
+    assert motor.terminal_voltage_v(50.0, 0.0, w, 0.2, 0.05, 1e-3) == pytest.approx(48.0)
+    # no-load speed V/Km, stall torque Km V / Ra
+    assert motor.steady_state_speed_rad_per_s(48.0, 0.0, 0.2, 0.05) == pytest.approx(240.0)
+    assert motor.steady_state_speed_rad_per_s(48.0, 0.2 * 48.0 / 0.05, 0.2, 0.05) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_inductance_term():
+    # eq. 11: L dI/dt adds 5 mH * 200 A/s = 1 V
+    v0 = motor.terminal_voltage_v(10.0, 0.0, 100.0, 1.0, 0.1, 5e-3)
+    v1 = motor.terminal_voltage_v(10.0, 200.0, 100.0, 1.0, 0.1, 5e-3)
+    assert v1 - v0 == pytest.approx(1.0)
+
+
+@given(
+    current=st.floats(-500, 500),
+    rate=st.floats(-1e4, 1e4),
+    speed=st.floats(-1000, 1000),
+    km=st.floats(0.01, 10),
+    ra=st.floats(0, 1),
+    la=st.floats(0, 0.1),
+)
+def test_terminal_power_splits_into_shaft_copper_and_inductor(current, rate, speed, km, ra, la):
+    v = motor.terminal_voltage_v(current, rate, speed, km, ra, la)
+    torque = motor.developed_torque_n_m(current, km)
+    parts = motor.shaft_power_w(torque, speed) + motor.copper_loss_w(current, ra) + motor.inductor_power_w(current, rate, la)
+    assert v * current == pytest.approx(parts, rel=1e-9, abs=1e-6)
+    assert motor.copper_loss_w(current, ra) >= 0.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(motor_constant_v_s_per_rad=0.0, armature_resistance_ohm=0.1, armature_inductance_h=0.0), "motor_constant"),
+        (dict(motor_constant_v_s_per_rad=1.0, armature_resistance_ohm=-0.1, armature_inductance_h=0.0), "armature_resistance_ohm = -0.1 ohm"),
+        (dict(motor_constant_v_s_per_rad=1.0, armature_resistance_ohm=0.1, armature_inductance_h=float("nan")), "not finite"),
+        (dict(motor_constant_v_s_per_rad="3", armature_resistance_ohm=0.1, armature_inductance_h=0.0), "must be a number"),
+    ],
+)
+def test_bad_motor_parameters(kwargs, message):
+    with pytest.raises(InvalidInputError, match=message):
+        motor.PMDCMotor(**kwargs)
