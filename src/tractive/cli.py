@@ -36,6 +36,9 @@ class _Group(click.Group):
             ctx.exit(exc.exit_code)
         except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
             raise
+        except BrokenPipeError:  # output piped into a reader that closed early (e.g. `| head`)
+            sys.stderr.close()
+            ctx.exit(EXIT_OK)
         except Exception as exc:  # noqa: BLE001 - the last line of defence of the command line
             if debug:
                 traceback.print_exc()
@@ -136,6 +139,25 @@ def scenarios_cmd(as_json):
     else:
         for item in items:
             click.echo(f"{item['name']:<16} {item['description']}")
+
+
+@cli.command("cycles")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list of objects.")
+def cycles_cmd(as_json):
+    """List the built-in drive cycles with duration, distance and maximum speed."""
+    from .cycles import cycle_table
+
+    table = cycle_table()
+    if as_json:
+        cols = ["name", "duration_s", "distance_m", "max_speed_m_per_s", "mean_speed_m_per_s", "phases", "source"]
+        records = table[cols].to_dict(orient="records")
+        for r in records:
+            r["phases"] = [p for p in str(r["phases"]).split(",") if p]
+        click.echo(json.dumps(records, indent=2))
+        return
+    click.echo(f"{'name':<22} {'duration s':>10} {'distance km':>11} {'max km/h':>8}  phases")
+    for r in table.itertuples():
+        click.echo(f"{r.name:<22} {r.duration_s:>10.0f} {r.distance_m / 1e3:>11.3f} {r.max_speed_m_per_s * 3.6:>8.1f}  {r.phases}")
 
 
 def main(argv=None) -> int:

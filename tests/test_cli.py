@@ -1,0 +1,112 @@
+import json
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from tractive.cli import main
+
+SUMMARY_KEYS = [
+    "motor_shaft_energy_motoring_j", "motor_shaft_energy_regen_j", "battery_chemical_energy_j",
+    "battery_terminal_energy_j", "motor_copper_loss_j", "battery_internal_loss_j", "converter_loss_j",
+    "energy_balance_residual_j", "converter_gain_mean",
+]
+TIMESERIES_COLUMNS = [
+    "time_s", "motor_speed_rad_per_s", "motor_torque_n_m", "motor_voltage_v", "motor_current_a",
+    "battery_voltage_v", "battery_current_a", "converter_gain", "converter_gain_exact",
+    "battery_voltage_error_v", "soc", "mode",
+]
+FIGURES = [
+    "fig5_motor_controller_voltage.png", "fig6_motor_controller_current.png", "fig7_battery_voltage_error.png",
+    "fig8_controller_gain.png", "four_quadrant.png", "energy_flow.png", "road_load.png",
+]
+
+
+@pytest.fixture(scope="module")
+def paper_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    assert main(["paper", "--out", str(out)]) == 0
+    return out
+
+
+def test_paper_writes_summary_timeseries_and_figures(paper_dir):
+    summary = json.loads((paper_dir / "summary.json").read_text())
+    for key in SUMMARY_KEYS:
+        assert isinstance(summary[key], float), key
+    assert summary["motor_shaft_energy_regen_j"] < 0
+    ts = pd.read_csv(paper_dir / "timeseries.csv")
+    for col in TIMESERIES_COLUMNS:
+        assert col in ts.columns, col
+    assert set(ts["mode"]) == {"motoring", "regenerating", "idle"}
+    for name in FIGURES:
+        data = (paper_dir / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+    ledger = pd.read_csv(paper_dir / "ledger.csv")
+    assert "energy_balance_residual_j" in set(ledger["key"])
+    # no temporary file is left behind by the atomic writes
+    assert not list(paper_dir.glob("*.part"))
+
+
+def test_prints_a_summary_table(tmp_path, capsys):
+    assert main(["paper", "--no-figures", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "shaft work, motoring" in out and "0.7966 kWh" in out
+
+
+def test_refuses_to_overwrite_without_force(paper_dir, capsys):
+    before = (paper_dir / "summary.json").stat().st_mtime_ns
+    assert main(["paper", "--out", str(paper_dir)]) == 2
+    err = capsys.readouterr().err
+    assert "already holds" in err and "--force" in err and "Traceback" not in err
+    assert (paper_dir / "summary.json").stat().st_mtime_ns == before
+    assert main(["paper", "--no-figures", "--force", "--out", str(paper_dir)]) == 0
+
+
+def test_json_output(capsys):
+    assert main(["paper", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["converter_gain_mean"] == pytest.approx(4.0, abs=0.05)
+
+
+@pytest.mark.parametrize(
+    "argv, code, message",
+    [
+        (["scenario", "papr"], 2, "unknown scenario 'papr' (did you mean 'paper'?)"),
+        (["paper", "--time-step", "-1"], 2, "time step = -1 s is out of range"),
+        (["paper", "--time-step", "abc"], 2, "is not a valid float"),
+        (["paper", "--gain", "fast"], 2, "'fast' is not one of"),
+    ],
+)
+def test_bad_input_gives_one_line_and_status(argv, code, message, capsys):
+    assert main(argv) == code
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_unwritable_output_folder(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    assert main(["paper", "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot create output folder" in err and "Traceback" not in err
+    assert main(["paper", "--out", str(blocker)]) == 2
+    assert "is a file" in capsys.readouterr().err
+
+
+def test_lists(capsys):
+    assert main(["scenarios", "--json"]) == 0
+    names = [s["name"] for s in json.loads(capsys.readouterr().out)]
+    assert names[0] == "paper"
+    assert main(["cycles", "--json"]) == 0
+    cycles = json.loads(capsys.readouterr().out)
+    assert {"name", "duration_s", "distance_m", "max_speed_m_per_s"} <= set(cycles[0])
+    assert len(cycles) == 16
+
+
+def test_console_entry_point_runs_in_a_subprocess(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "tractive", "scenario", "nope"], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "error: unknown scenario" in proc.stderr
+    debug = subprocess.run([sys.executable, "-m", "tractive", "--debug", "scenario", "nope"], capture_output=True, text=True)
+    assert debug.returncode == 2 and "Traceback" in debug.stderr
