@@ -52,6 +52,7 @@ __all__ = [
     "aerodynamic_drag_force_n", "rolling_resistance_force_n", "grade_force_n", "inertia_force_n",
     "coastdown_force_n", "tractive_force_n", "wheel_power_w", "TractiveEnergy", "tractive_energy_j",
     "interval_tractive_energy_j", "interval_mean_tractive_power_w", "split_energy_j",
+    "IntervalEnergyTerms", "interval_energy_terms_j",
     "RoadLoadParameters",
 ]
 
@@ -374,6 +375,55 @@ def _drag_power_integral(v0, v1, w, h):
     return simpson(theta * h, u0, v0, us, vs) + simpson((1.0 - theta) * h, us, vs, u1, v1)
 
 
+@dataclasses.dataclass(frozen=True)
+class IntervalEnergyTerms:
+    """Exact wheel energy of each interval of a piecewise-linear speed trace, term by term [J].
+
+    Arrays broadcast over whatever leading dimensions the inputs carry (for example one row per
+    vehicle variant). ``total_j`` is the sum of the terms.
+    """
+
+    inertia_j: np.ndarray
+    grade_j: np.ndarray
+    rolling_j: np.ndarray
+    aero_j: np.ndarray
+    extra_j: np.ndarray
+
+    @property
+    def total_j(self) -> np.ndarray:
+        return self.inertia_j + self.grade_j + self.rolling_j + self.aero_j + self.extra_j
+
+
+def interval_energy_terms_j(v0, v1, h, *, inertial_mass_kg, mass_kg, drag_area_m2, rolling_resistance_coefficient,
+                            rolling_resistance_speed_coefficient_s_per_m=0.0,
+                            air_density_kg_per_m3=AIR_DENSITY_KG_PER_M3, wind_speed_m_per_s=0.0, grade_rad=0.0,
+                            extra_force_n=0.0, gravity_m_per_s2=GRAVITY_M_PER_S2) -> IntervalEnergyTerms:
+    """Closed-form wheel energy of intervals with speed linear from ``v0`` to ``v1`` over ``h``.
+
+    The computational kernel behind :func:`interval_tractive_energy_j`: no input checks, every
+    argument a scalar or an array that broadcasts with the others (speeds [m/s], interval length
+    [s], grade [rad] and wind [m/s] constant within an interval). Rolling resistance is
+    ``(Cr0 + Cr1 |v|) m g cos(alpha)`` against the motion, so a coast-down polynomial
+    ``A + B v + C v^2`` maps onto ``Cr0 = A / (m g)``, ``Cr1 = B / (m g)``,
+    ``rho Cd A / 2 = C``. The inertial mass carries the rotating-mass allowance
+    (``f m``, or ``m + J / r^2`` for wheel inertia ``J``).
+    """
+    distance = 0.5 * (v0 + v1) * h  # signed [m]
+    cos_a = np.cos(grade_rad)
+    weight = mass_kg * gravity_m_per_s2
+    rolling = weight * cos_a * (
+        rolling_resistance_coefficient * _abs_speed_integral(v0, v1, h)
+        + rolling_resistance_speed_coefficient_s_per_m * h * (v0 * v0 + v0 * v1 + v1 * v1) / 3.0
+    )
+    return IntervalEnergyTerms(
+        inertia_j=0.5 * inertial_mass_kg * (v1 - v0) * (v1 + v0),
+        grade_j=weight * np.sin(grade_rad) * distance,
+        rolling_j=rolling,
+        aero_j=0.5 * air_density_kg_per_m3 * drag_area_m2 * _drag_power_integral(v0, v1, wind_speed_m_per_s, h),
+        extra_j=extra_force_n * distance,
+    )
+
+
 def interval_tractive_energy_j(time_s, speed_m_per_s, *, mass_kg, drag_coefficient, frontal_area_m2,
                                rolling_resistance_coefficient, air_density_kg_per_m3=AIR_DENSITY_KG_PER_M3,
                                wind_speed_m_per_s=0.0, grade_rad=0.0, extra_force_n=0.0,
@@ -404,13 +454,12 @@ def interval_tractive_energy_j(time_s, speed_m_per_s, *, mass_kg, drag_coefficie
                  air_density_kg_per_m3, extra_force_n, rotating_mass_factor, gravity_m_per_s2)
     alpha = _per_interval("grade_rad", grade_rad, "rad", t.size)
     w = _per_interval("wind_speed_m_per_s", wind_speed_m_per_s, "m/s", t.size)
-    v0, v1 = v[:-1], v[1:]
-    distance = 0.5 * (v0 + v1) * h  # signed [m]
-    inertia = 0.5 * p["f"] * p["m"] * (v1 - v0) * (v1 + v0)
-    grade = p["m"] * p["g"] * np.sin(alpha) * distance
-    roll = p["cr"] * p["m"] * p["g"] * np.cos(alpha) * _abs_speed_integral(v0, v1, h)
-    aero = 0.5 * p["rho"] * p["area"] * p["cd"] * _drag_power_integral(v0, v1, w, h)
-    return inertia + grade + roll + aero + p["fa"] * distance
+    terms = interval_energy_terms_j(
+        v[:-1], v[1:], h, inertial_mass_kg=p["f"] * p["m"], mass_kg=p["m"], drag_area_m2=p["cd"] * p["area"],
+        rolling_resistance_coefficient=p["cr"], air_density_kg_per_m3=p["rho"], wind_speed_m_per_s=w,
+        grade_rad=alpha, extra_force_n=p["fa"], gravity_m_per_s2=p["g"],
+    )
+    return terms.total_j
 
 
 def interval_mean_tractive_power_w(time_s, speed_m_per_s, **vehicle):

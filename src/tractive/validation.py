@@ -22,6 +22,8 @@ from .errors import InvalidInputError
 
 __all__ = [
     "quantity",
+    "table",
+    "integer",
     "Validated",
     "from_mapping",
     "describe_range",
@@ -56,6 +58,76 @@ def quantity(
     """
     meta = {"unit": unit, "description": description, "gt": gt, "ge": ge, "lt": lt, "le": le}
     return dataclasses.field(default=default, metadata={"tractive": meta})
+
+
+def table(
+    unit: str = "",
+    *,
+    description: str = "",
+    ge: float | None = None,
+    le: float | None = None,
+    gt: float | None = None,
+    min_size: int = 1,
+    increasing: bool = False,
+    ndim: int = 1,
+    default: Any = dataclasses.MISSING,
+):
+    """Declare a validated table field (a tuple of numbers, or a tuple of tuples for ``ndim=2``).
+
+    Values are checked finite and within the bounds; ``increasing`` demands strictly increasing
+    values (a breakpoint axis). The field is stored as a tuple so that objects stay hashable.
+    """
+    meta = {"unit": unit, "description": description, "ge": ge, "le": le, "gt": gt, "lt": None,
+            "min_size": min_size, "increasing": increasing, "ndim": ndim}
+    return dataclasses.field(default=default, metadata={"tractive_table": meta})
+
+
+def integer(*, description: str = "", ge: int | None = None, le: int | None = None, default: Any = dataclasses.MISSING):
+    """Declare a validated whole-number field (a count)."""
+    return dataclasses.field(default=default, metadata={"tractive_int": {"description": description, "ge": ge, "le": le}})
+
+
+def check_table(name: str, value: Any, meta: dict) -> tuple:
+    """Check a table field's value against its declaration and return it as a tuple."""
+    unit = meta["unit"]
+    if isinstance(value, (str, bytes)) or value is None:
+        raise InvalidInputError(f"{name} must be a list of numbers [{unit or '-'}], got {value!r:.80}")
+    arr = as_finite_array(name, value, unit, ndim=meta["ndim"], min_size=meta["min_size"])
+    if meta["ndim"] == 2 and min(arr.shape) < 1:
+        raise InvalidInputError(f"{name} must not be empty")
+    u = f" {unit}" if unit else ""
+    bounds = dict(gt=meta["gt"], ge=meta["ge"], le=meta["le"])
+    bad = np.zeros(arr.shape, dtype=bool)
+    if meta["gt"] is not None:
+        bad |= ~(arr > meta["gt"])
+    if meta["ge"] is not None:
+        bad |= ~(arr >= meta["ge"])
+    if meta["le"] is not None:
+        bad |= ~(arr <= meta["le"])
+    if bad.any():
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        where = idx[0] if len(idx) == 1 else idx
+        raise InvalidInputError(
+            f"{name}[{where}] = {arr[idx]:g}{u} is out of range; allowed: {describe_range(**bounds, unit=unit)}"
+        )
+    if meta["increasing"] and arr.ndim == 1 and arr.size > 1 and not np.all(np.diff(arr) > 0):
+        k = int(np.argmax(np.diff(arr) <= 0)) + 1
+        raise InvalidInputError(f"{name} must be strictly increasing; it is not at index {k} ({arr[k - 1]:g} then {arr[k]:g})")
+    if arr.ndim == 1:
+        return tuple(float(x) for x in arr)
+    return tuple(tuple(float(x) for x in row) for row in arr)
+
+
+def check_integer(name: str, value: Any, meta: dict) -> int:
+    """Check a whole-number field."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) and not (
+        isinstance(value, float) and value.is_integer()
+    ):
+        raise InvalidInputError(f"{name} must be a whole number, got {value!r}")
+    v = int(value)
+    if (meta["ge"] is not None and v < meta["ge"]) or (meta["le"] is not None and v > meta["le"]):
+        raise InvalidInputError(f"{name} = {v} is out of range; allowed: {describe_range(ge=meta['ge'], le=meta['le'])}")
+    return v
 
 
 def describe_range(gt=None, ge=None, lt=None, le=None, unit: str = "") -> str:
@@ -135,14 +207,24 @@ class Validated:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
+            label = f"{getattr(type(self), 'section', type(self).__name__)}.{f.name}"
+            value = getattr(self, f.name)
+            if "tractive_table" in f.metadata:
+                if value is not None or f.default is not None:
+                    object.__setattr__(self, f.name, check_table(label, value, f.metadata["tractive_table"]))
+                continue
+            if "tractive_int" in f.metadata:
+                if value is None and f.default is None:
+                    continue
+                object.__setattr__(self, f.name, check_integer(label, value, f.metadata["tractive_int"]))
+                continue
             meta = f.metadata.get("tractive")
             if meta is None:
                 continue
-            value = getattr(self, f.name)
             if value is None and f.default is None:
                 continue
             checked = check_scalar(
-                f"{type(self).__name__}.{f.name}",
+                label,
                 value,
                 meta["unit"],
                 gt=meta["gt"],
