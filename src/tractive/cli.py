@@ -26,7 +26,7 @@ class _Group(click.Group):
     """Click group that turns tractive's errors into one line on stderr and an exit status."""
 
     def invoke(self, ctx):
-        debug = bool(ctx.params.get("debug")) or "--debug" in sys.argv[1:]
+        debug = bool(ctx.params.get("debug"))
         try:
             return super().invoke(ctx)
         except TractiveError as exc:
@@ -160,10 +160,119 @@ def cycles_cmd(as_json):
         click.echo(f"{r.name:<22} {r.duration_s:>10.0f} {r.distance_m / 1e3:>11.3f} {r.max_speed_m_per_s * 3.6:>8.1f}  {r.phases}")
 
 
+def _load_cycle_arg(value: str):
+    from pathlib import Path
+
+    from .cycles import load_cycle, read_cycle_csv
+
+    if value.lower().endswith(".csv") or Path(value).is_file():
+        return read_cycle_csv(value)
+    return load_cycle(value)
+
+
+def _load_vehicle_arg(value: str):
+    from .presets import load_vehicle
+
+    return load_vehicle(value)
+
+
+def _format_simulation(s: dict) -> str:
+    kwh = 3.6e6
+    rows = [
+        ("vehicle / cycle", f"{s['vehicle']} / {s['cycle']}", ""),
+        ("distance", f"{s['distance_m'] / 1e3:.3f}", "km"),
+        ("duration", f"{s['duration_s']:.0f}", "s"),
+        ("wheel energy, driving / braking", f"{s['wheel_energy_positive_j'] / kwh:.3f} / {s['wheel_energy_negative_j'] / kwh:.3f}", "kWh"),
+        ("battery terminal energy (net)", f"{s['battery_terminal_energy_j'] / kwh:.3f}", "kWh"),
+        ("regenerated into the battery", f"{s['regen_energy_j'] / kwh:.3f}", "kWh"),
+        ("friction brakes", f"{s['friction_brake_energy_j'] / kwh:.3f}", "kWh"),
+        ("consumption", "n/a" if s["consumption_wh_per_km"] is None else f"{s['consumption_wh_per_km']:.1f}", "Wh/km"),
+        ("SOC start -> end", f"{s['soc_start']:.4f} -> {s['soc_end']:.4f}", ""),
+        ("time off the trace", f"{s['trace_miss_s']:.0f}", "s"),
+        ("energy balance residual", f"{s['energy_balance_residual_j']:.3g}", "J"),
+    ]
+    width = max(len(r[0]) for r in rows)
+    return "\n".join(f"  {name:<{width}}  {value} {unit}".rstrip() for name, value, unit in rows)
+
+
+@cli.command("simulate")
+@click.option("--vehicle", "vehicle_arg", required=True, help="Preset name (see `tractive vehicles`) or a vehicle TOML file.")
+@click.option("--cycle", "cycle_arg", required=True, help="Built-in cycle (see `tractive cycles`; 'wltc_class3b:low' for a phase) or a CSV file.")
+@click.option("--out", type=click.Path(file_okay=False), default=None, help="Folder for summary.json, the time series, ledger.csv and figures.")
+@click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default="csv", show_default=True, help="Time-series file format.")
+@click.option("--on-limit", type=click.Choice(["error", "continue"]), default="error", show_default=True,
+              help="When the vehicle cannot follow the cycle: stop with an error, or continue at the achievable speed.")
+@click.option("--initial-soc", type=float, default=None, help="SOC at the start (default: the battery's).")
+@click.option("--force", is_flag=True, help="Replace files already in the output folder.")
+@click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
+def simulate_cmd(vehicle_arg, cycle_arg, out, fmt, on_limit, initial_soc, force, no_figures, as_json):
+    """Simulate a vehicle over a drive cycle: battery energy, Wh/km, SOC."""
+    from .simulate import simulate
+
+    vehicle = _load_vehicle_arg(vehicle_arg)
+    cycle = _load_cycle_arg(cycle_arg)
+    result = simulate(vehicle, cycle, on_limit=on_limit, initial_soc=initial_soc)
+    written = result.save(out, overwrite=force, figures=not no_figures, fmt=fmt) if out else []
+    if as_json:
+        click.echo(json.dumps(result.summary, indent=2))
+        return
+    click.echo(_format_simulation(result.summary))
+    if written:
+        click.echo(f"wrote {len(written)} files to {out}")
+
+
+@cli.command("range")
+@click.option("--vehicle", "vehicle_arg", required=True, help="Preset name or vehicle TOML file.")
+@click.option("--cycle", "cycle_arg", required=True, help="Built-in cycle or CSV file, repeated until the pack is empty.")
+@click.option("--on-limit", type=click.Choice(["error", "continue"]), default="error", show_default=True)
+@click.option("--out", type=click.Path(file_okay=False), default=None, help="Folder for range.json and soc_trace.csv.")
+@click.option("--force", is_flag=True, help="Replace files already in the output folder.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
+def range_cmd(vehicle_arg, cycle_arg, on_limit, out, force, as_json):
+    """Range from a full pack to the end of the SOC window, and the regulatory shortcut beside it."""
+    from .io import atomic_write, prepare_output_dir, write_json
+    from .range import estimate_range
+
+    result = estimate_range(_load_vehicle_arg(vehicle_arg), _load_cycle_arg(cycle_arg), on_limit=on_limit)
+    s = result.summary
+    if out:
+        folder = prepare_output_dir(out, ["range.json", "soc_trace.csv"], overwrite=force)
+        write_json(s, folder / "range.json", overwrite=force)
+        atomic_write(folder / "soc_trace.csv", lambda fh: result.soc_trace.to_csv(fh, index=False), overwrite=force)
+    if as_json:
+        click.echo(json.dumps(s, indent=2))
+        return
+    click.echo(f"  {s['vehicle']} on repeated {s['cycle']}")
+    click.echo(f"  range (simulated, SOC {s['soc_start']:.3g} -> {s['soc_end']:.3g})  {s['range_km']:.1f} km"
+               f"  ({s['cycles_fraction']:.2f} cycles)")
+    click.echo(f"  range (usable energy / one-cycle consumption)  {s['shortcut_range_km']:.1f} km")
+    click.echo(f"  usable energy {s['usable_energy_j'] / 3.6e6:.2f} kWh, one-cycle consumption "
+               f"{s['single_cycle_consumption_wh_per_km']:.1f} Wh/km")
+
+
+@cli.command("vehicles")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list of objects.")
+def vehicles_cmd(as_json):
+    """List the vehicle presets."""
+    from .presets import preset_table
+
+    table = preset_table()
+    if as_json:
+        click.echo(json.dumps(table.to_dict(orient="records"), indent=2, default=str))
+        return
+    for r in table.to_dict(orient="records"):
+        click.echo(f"{r['name']:<40} {r.get('title', '')}")
+
+
 def main(argv=None) -> int:
     """Entry point of the ``tractive`` command; returns the exit status."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if "--debug" in args[1:]:  # accept --debug after the subcommand as well as before it
+        args.remove("--debug")
+        args.insert(0, "--debug")
     try:
-        cli.main(args=argv, prog_name="tractive", standalone_mode=True)
+        cli.main(args=args, prog_name="tractive", standalone_mode=True)
     except SystemExit as exc:
         return int(exc.code or 0)
     return EXIT_OK

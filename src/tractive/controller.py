@@ -85,7 +85,7 @@ def low_side_current_a(high_side_current_a, gain):
 
 
 def exact_gain(high_side_voltage_v, high_side_current_a, emf_v, internal_resistance_ohm, time_s=None):
-    """Converter gain that makes the battery consistent, in closed form (MODEL.md section 3).
+    """Converter gain that makes the battery consistent, in closed form (docs/model.md).
 
     ``K* = 2 V_H / (E_B + sqrt(E_B^2 - 4 R_B V_H I_H))``, the root of
     ``R_B I_H K^2 - E_B K + V_H = 0`` near ``V_H / E_B`` (and exactly ``V_H / E_B`` when

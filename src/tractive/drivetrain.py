@@ -240,7 +240,7 @@ def simulate_drivetrain(
         "scenario": name,
         "gain_method": gain,
         "duration_s": float(t[-1] - t[0]),
-        "time_step_s": float(np.median(steps)),
+        "time_step_s": float(f"{np.median(steps):.12g}"),
         "samples": int(t.size),
         **ledger.as_dict(),
         "motor_shaft_energy_net_j": shaft_pos + shaft_neg,

@@ -64,11 +64,18 @@ def atomic_write(path, write, *, overwrite: bool = False, mode: str = "w") -> Pa
     try:
         with os.fdopen(fd, mode, **({"newline": ""} if "b" not in mode else {})) as fh:
             write(fh)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the user's usual mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def _jsonable(value: Any) -> Any:
@@ -107,16 +114,18 @@ def write_timeseries(frame: pd.DataFrame, path, *, overwrite: bool = False, fmt:
     raise InvalidInputError(f"unknown output format {fmt!r}; allowed: csv, parquet")
 
 
-def save_result(result, out_dir, *, overwrite: bool = False, figures: bool = True) -> list[Path]:
+def save_result(result, out_dir, *, overwrite: bool = False, figures: bool = True, fmt: str = "csv") -> list[Path]:
     """Write a result's summary, ledger, time series, parameters and figures into ``out_dir``."""
     from .plotting import figure_names
 
-    names = list(RESULT_FILES) + (figure_names(result) if figures else [])
+    series = "timeseries.parquet" if fmt == "parquet" else "timeseries.csv"
+    files = [n if n != "timeseries.csv" else series for n in RESULT_FILES]
+    names = files + (figure_names(result) if figures else [])
     out = prepare_output_dir(out_dir, names, overwrite=overwrite)
     written = [
         write_json(result.summary, out / "summary.json", overwrite=overwrite),
         atomic_write(out / "ledger.csv", lambda fh: result.ledger.to_frame().to_csv(fh, index=False), overwrite=overwrite),
-        write_timeseries(result.timeseries, out / "timeseries.csv", overwrite=overwrite),
+        write_timeseries(result.timeseries, out / series, overwrite=overwrite, fmt=fmt),
         write_json(result.parameters, out / "parameters.json", overwrite=overwrite),
     ]
     if figures:

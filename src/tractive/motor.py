@@ -119,3 +119,54 @@ def steady_state_speed_rad_per_s(voltage_v, torque_n_m, motor_constant_v_s_per_r
     """
     current = armature_current_a(torque_n_m, motor_constant_v_s_per_rad)
     return (np.asarray(voltage_v, dtype=float) - armature_resistance_ohm * current) / motor_constant_v_s_per_rad
+
+
+# -- efficiency-map motors (modern BEV traction motors with their inverter) ---------------------
+
+def efficiency_by_power_fraction(shaft_power_w, max_power_w, power_fraction, efficiency):
+    """Efficiency looked up against ``|shaft power| / max_power_w`` (linear, held at the ends) [-]."""
+    frac = np.abs(np.asarray(shaft_power_w, dtype=float)) / max_power_w
+    return np.interp(frac, power_fraction, efficiency)
+
+
+def efficiency_by_speed_torque(speed_rad_per_s, torque_n_m, speed_axis_rad_per_s, torque_axis_n_m, efficiency_map):
+    """Efficiency on a grid of speed and |torque|, bilinear, held at the edges of the grid [-].
+
+    ``efficiency_map[i][j]`` is the efficiency at ``speed_axis[i]``, ``torque_axis[j]``.
+    """
+    ws = np.asarray(speed_axis_rad_per_s, dtype=float)
+    ts = np.asarray(torque_axis_n_m, dtype=float)
+    table = np.asarray(efficiency_map, dtype=float)
+    w = np.clip(np.abs(np.asarray(speed_rad_per_s, dtype=float)), ws[0], ws[-1])
+    t = np.clip(np.abs(np.asarray(torque_n_m, dtype=float)), ts[0], ts[-1])
+    i = np.clip(np.searchsorted(ws, w, side="right") - 1, 0, ws.size - 2)
+    j = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, ts.size - 2)
+    fw = (w - ws[i]) / (ws[i + 1] - ws[i])
+    ft = (t - ts[j]) / (ts[j + 1] - ts[j])
+    return ((1 - fw) * (1 - ft) * table[i, j] + fw * (1 - ft) * table[i + 1, j]
+            + (1 - fw) * ft * table[i, j + 1] + fw * ft * table[i + 1, j + 1])
+
+
+def electrical_power_w(spec, speed_rad_per_s, torque_n_m):
+    """Electrical power at the motor's terminals for a shaft operating point [W].
+
+    ``spec`` is a motor description with the fields of :class:`tractive.vehicle.Motor`. For the
+    efficiency models, motoring draws ``P_shaft / eta`` and regeneration returns
+    ``P_shaft * eta`` (``eta`` scaled by ``efficiency_scale``); for the PMDC motor the loss is the
+    armature copper loss ``Ra (T / Km)^2`` in both directions (eqs. 9-11 at steady state).
+    The loss ``P_electrical - P_shaft`` is never negative.
+    """
+    w = np.asarray(speed_rad_per_s, dtype=float)
+    tq = np.asarray(torque_n_m, dtype=float)
+    p_shaft = w * tq
+    if spec.type == "pmdc":
+        return p_shaft + copper_loss_w(armature_current_a(tq, spec.motor_constant_v_s_per_rad), spec.armature_resistance_ohm)
+    if spec.type == "constant_efficiency":
+        eta = np.full(p_shaft.shape, spec.efficiency)
+    elif spec.type == "power_fraction_map":
+        limit = np.where(p_shaft >= 0.0, spec.max_power_w, spec.regen_power_limit_w)
+        eta = efficiency_by_power_fraction(p_shaft, limit, spec.power_fraction, spec.efficiency_by_power_fraction)
+    else:
+        eta = efficiency_by_speed_torque(w, tq, spec.map_speed_rad_per_s, spec.map_torque_n_m, spec.map_efficiency)
+    eta = eta * spec.efficiency_scale
+    return np.where(p_shaft >= 0.0, p_shaft / eta, p_shaft * eta)

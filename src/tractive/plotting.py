@@ -15,7 +15,7 @@ import numpy as np
 from .io import atomic_write
 from .units import J_PER_KWH, rad_per_s_to_rpm
 
-__all__ = ["figure_names", "plot_drivetrain_result"]
+__all__ = ["figure_names", "plot_result", "plot_drivetrain_result"]
 
 _BASE_FIGURES = [
     "fig5_motor_controller_voltage.png",
@@ -30,7 +30,13 @@ _MODE_COLOURS = {"motoring": "tab:blue", "regenerating": "tab:green", "idle": "t
 
 
 def figure_names(result) -> list[str]:
-    """File names of the figures :func:`plot_drivetrain_result` writes for ``result``."""
+    """File names of the figures :func:`plot_result` writes for ``result``."""
+    from .results import SimulationResult
+
+    if isinstance(result, SimulationResult):
+        from .plotting_cycle import CYCLE_FIGURES
+
+        return list(CYCLE_FIGURES)
     names = list(_BASE_FIGURES)
     if "vehicle" in result.parameters:
         names.append("road_load.png")
@@ -56,6 +62,17 @@ def _shade_regen(ax, t, mode):
 def _save(fig, path: Path, overwrite: bool) -> Path:
     atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=120), overwrite=overwrite, mode="wb")
     return path
+
+
+def plot_result(result, out_dir, *, overwrite: bool = False) -> list[Path]:
+    """Draw the figures of any result into ``out_dir``."""
+    from .results import SimulationResult
+
+    if isinstance(result, SimulationResult):
+        from .plotting_cycle import plot_simulation_result
+
+        return plot_simulation_result(result, out_dir, overwrite=overwrite)
+    return plot_drivetrain_result(result, out_dir, overwrite=overwrite)
 
 
 def plot_drivetrain_result(result, out_dir, *, overwrite: bool = False) -> list[Path]:
@@ -98,7 +115,7 @@ def plot_drivetrain_result(result, out_dir, *, overwrite: bool = False) -> list[
     ax1.plot(t, err)
     ax1.set_ylabel("error [V]")
     ax1.set_title(title + "battery-voltage error E_calc - E_B (paper Fig. 7)")
-    after = t > t[0] + 0.01 * (t[-1] - t[0])
+    after = t > result.summary.get("startup_transient_end_s", t[0])
     ax2.plot(t[after], err[after], color="tab:orange")
     ax2.axhline(0.0, color="k", linewidth=0.8)
     ax2.set_ylabel("error after start-up [V]")
@@ -139,7 +156,7 @@ def plot_drivetrain_result(result, out_dir, *, overwrite: bool = False) -> list[
     ax.set_ylabel("motor torque [N m]")
     ax.set_title(title + "four-quadrant operating points")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="center right")
+    ax.legend(loc="best")
     paths.append(_save(fig, out / _BASE_FIGURES[4], overwrite))
     plt.close(fig)
 

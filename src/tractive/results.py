@@ -15,9 +15,9 @@ import pandas as pd
 
 from .errors import InvalidInputError
 
-__all__ = ["LedgerEntry", "EnergyLedger", "DrivetrainResult", "MODES", "TIMESERIES_COLUMNS"]
+__all__ = ["LedgerEntry", "EnergyLedger", "Result", "DrivetrainResult", "SimulationResult", "MODES", "TIMESERIES_COLUMNS"]
 
-#: Operating-mode labels of each sample (four-quadrant operation, see :func:`tractive.simulate.operating_mode`).
+#: Operating-mode labels of each sample (four-quadrant operation, see :func:`tractive.drivetrain.operating_mode`).
 MODES = ("motoring", "regenerating", "idle")
 
 
@@ -100,7 +100,7 @@ TIMESERIES_COLUMNS: dict[str, tuple[str, str]] = {
     "motor_current_a": ("A", "Motor armature current I_H = converter high-side current, eq. 9"),
     "motor_back_emf_v": ("V", "Motor back-EMF Km*omega, eq. 10"),
     "converter_gain": ("-", "Converter gain K from the PI loop, eq. 16"),
-    "converter_gain_exact": ("-", "Converter gain K* from the closed form (MODEL.md section 3)"),
+    "converter_gain_exact": ("-", "Converter gain K* from the closed form (docs/model.md)"),
     "battery_voltage_v": ("V", "Battery terminal voltage V_L = V_H / K, eq. 12"),
     "battery_current_a": ("A", "Battery current I_L = K I_H, eq. 13 (positive on discharge)"),
     "battery_emf_v": ("V", "Battery EMF E_B (actual)"),
@@ -114,27 +114,27 @@ TIMESERIES_COLUMNS: dict[str, tuple[str, str]] = {
 
 
 @dataclass(frozen=True)
-class DrivetrainResult:
-    """Result of a drivetrain run driven by motor speed and torque demand.
+class Result:
+    """A run's time series, energy ledger and summary, with writers and figures.
 
     Attributes
     ----------
     timeseries
-        One row per sample, columns as in :data:`TIMESERIES_COLUMNS`.
+        One row per sample, SI columns (see the docs for every column).
     ledger
         :class:`EnergyLedger` of the run.
     summary
-        Scalar figures (SI units, energies in J, regeneration negative); see the docs for every key.
+        Scalar figures (SI units, energies in J); see the docs for every key.
     name
-        Scenario name.
+        Name of the run.
     parameters
-        The parameters of the run as a nested mapping (for the record written beside results).
+        The parameters of the run as a nested mapping (written beside the results).
     """
 
     timeseries: pd.DataFrame
     ledger: EnergyLedger
     summary: dict[str, Any]
-    name: str = "drivetrain"
+    name: str = "run"
     parameters: dict[str, Any] = field(default_factory=dict)
 
     def to_csv(self, path, *, overwrite: bool = False) -> None:
@@ -149,18 +149,27 @@ class DrivetrainResult:
 
         write_timeseries(self.timeseries, path, overwrite=overwrite, fmt="parquet")
 
-    def save(self, out_dir, *, overwrite: bool = False, figures: bool = True) -> list:
-        """Write summary.json, ledger.csv, timeseries.csv and (optionally) the figures to ``out_dir``."""
+    def save(self, out_dir, *, overwrite: bool = False, figures: bool = True, fmt: str = "csv") -> list:
+        """Write summary.json, ledger.csv, the time series and (optionally) the figures to ``out_dir``."""
         from .io import save_result
 
-        return save_result(self, out_dir, overwrite=overwrite, figures=figures)
+        return save_result(self, out_dir, overwrite=overwrite, figures=figures, fmt=fmt)
 
     def plot(self, out_dir, *, overwrite: bool = False) -> list:
         """Draw the figures of this run into ``out_dir`` as PNG files; returns their paths."""
-        from .plotting import plot_drivetrain_result
+        from .plotting import plot_result
 
-        return plot_drivetrain_result(self, out_dir, overwrite=overwrite)
+        return plot_result(self, out_dir, overwrite=overwrite)
 
     def column(self, name: str) -> np.ndarray:
         """One time-series column as a numpy array."""
         return self.timeseries[name].to_numpy()
+
+
+class DrivetrainResult(Result):
+    """Result of a drivetrain run driven by motor speed and torque demand (the paper's model);
+    columns as in :data:`TIMESERIES_COLUMNS`."""
+
+
+class SimulationResult(Result):
+    """Result of a vehicle over a drive cycle (the backward chain of :mod:`tractive.simulate`)."""

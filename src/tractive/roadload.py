@@ -1,6 +1,6 @@
 """Road load, wheel power and tractive energy (Ramasamy et al., section 2, eqs. 1-8).
 
-The forces of eqs. 1-6 (restated in ``MODEL.md`` section 1) are positive when they oppose forward
+The forces of eqs. 1-6 (see ``docs/model.md``) are positive when they oppose forward
 motion, i.e. when the drivetrain must overcome them: a tractive force ``F_TF > 0`` means the
 drivetrain pushes the vehicle forward. Wheel power ``P_w = F_TF * V`` (eq. 7) is positive when the
 drivetrain delivers power to the wheels (motoring) and negative when the wheels deliver power
@@ -12,7 +12,7 @@ Energy of a sampled speed trace (eq. 8)
 Drive cycles are speed samples ``v_k`` at times ``t_k``, usually at 1 Hz. The *naive per-sample
 scheme* evaluates ``P_k = F_TF(v_k, a_k) * v_k`` at every sample, with ``a_k`` a finite-difference
 acceleration, and integrates ``P_k`` with the trapezoidal rule. At 1 Hz this moves the motoring and
-braking parts by several percent (2-10 % on stop-and-go cycles, ``MODEL.md``): the inertia power
+braking parts by several percent (2-10 % on stop-and-go cycles; measured figures in ``docs/model.md``): the inertia power
 ``m a v`` is a product of two sampled quantities, the difference acceleration belongs to an
 interval rather than to a sample, and the net kinetic energy of a trip that ends where it started
 does not even telescope to zero.
@@ -56,7 +56,7 @@ __all__ = [
     "RoadLoadParameters",
 ]
 
-#: Gravitational acceleration used by the paper and ``MODEL.md`` [m/s^2].
+#: Gravitational acceleration used by the paper (its Table 3 prints 1.8, a typo) [m/s^2].
 GRAVITY_M_PER_S2 = 9.81
 #: Air density of the paper's Table 3 (sea level, 15 degC) [kg/m^3].
 AIR_DENSITY_KG_PER_M3 = 1.225

@@ -6,7 +6,7 @@ Ki); the values below are chosen to be physically plausible for that car and con
 what the paper's figures show. Each one carries its reasoning; ``docs/paper.md`` has the whole
 account. None is fitted to the paper's figures by a search: the one figure that follows almost
 directly from a parameter, the mean converter gain of 4.0, is a consequence of Km and E_B read
-off the paper's own clues (MODEL.md section 3).
+off the paper's own clues (docs/model.md).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ __all__ = [
 ]
 
 #: Road-load parameters of the Mercedes-Benz C-Class saloon (paper Table 3, typos fixed as in
-#: MODEL.md section 2): Cd 0.26 (Table 3; the text's 0.3 once is superseded), frontal area
+#: docs/paper.md): Cd 0.26 (Table 3; the text's 0.3 once is superseded), frontal area
 #: 2.20 m2, air density 1.225 kg/m3, gravity 9.81 m/s2 (Table 3 prints 1.8), mass 1625 kg, and
 #: Table 3's "velocity 1.25 m/s" read as a head wind. Rolling resistance 0.013: Table 2's
 #: concrete/asphalt value, the paper's surface for a saloon on a road.
@@ -72,9 +72,10 @@ PAPER_VEHICLE_SPECIFICATION = {
 _PAPER_BATTERY = Battery(emf_v=200.0, internal_resistance_ohm=51 * 1.57e-3 / 3, capacity_ah=3 * 31.23, initial_soc=0.5)
 
 # Motor: Km = 3.0 V s/rad. The paper's mean converter gain of 4.0 with a 200 V EMF puts the motor
-# side at about 800 V at the run's mean speed (264 rad/s): Km = 800 / 264 ~ 3 (MODEL.md
-# section 3), so the 550 N m peak needs 183 A. Ra = 0.1 Ohm: an 18 V drop at that current, 1-2 %
-# of the terminal voltage at speed, typical of a 100 kW-class DC machine. L_H = 5 mH: an armature
+# side at about 800 V at the run's mean speed (264 rad/s): Km = 800 / 264 ~ 3 (docs/paper.md),
+# so the 550 N m peak needs 183 A. Ra = 0.1 Ohm: an 18 V drop at that current, 5.5 % of the
+# 333 V terminal voltage where the peak torque meets 1000 rpm (t = 10 s) and about 2 % at the
+# run's mean motor voltage of ~800 V, typical of a 100 kW-class DC machine. L_H = 5 mH: an armature
 # time constant L/Ra of 50 ms, within the 10-100 ms usual for such machines.
 _PAPER_MOTOR = PMDCMotor(motor_constant_v_s_per_rad=3.0, armature_resistance_ohm=0.1, armature_inductance_h=5e-3)
 
