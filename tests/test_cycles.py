@@ -481,7 +481,7 @@ def test_grade_columns(tmp_path):
     np.testing.assert_array_equal(rad.grade_rad, [0.05, -0.1])
 
 
-def test_elevation_constant_slope_gives_arctan_slope(tmp_path):
+def test_elevation_constant_slope_gives_arcsin_slope(tmp_path):
     slope = 0.06
     t = np.array([0.0, 1.0, 2.0, 4.0, 5.0, 6.0, 7.0, 9.5, 10.0, 11.0])
     v = np.array([0.0, 0.0, 3.0, 8.0, 0.0, 0.0, 5.0, 12.0, 0.0, 0.0])  # stops at start, middle, end
@@ -491,7 +491,8 @@ def test_elevation_constant_slope_gives_arctan_slope(tmp_path):
     p = tmp_path / "hill.csv"
     frame.to_csv(p, index=False)
     c = read_cycle_csv(p)
-    np.testing.assert_allclose(c.grade_rad, np.full(t.size, math.atan(slope)), rtol=1e-9)
+    # the distance is along the road, so a rise of slope * distance is a slope angle arcsin(slope)
+    np.testing.assert_allclose(c.grade_rad, np.full(t.size, math.asin(slope)), rtol=1e-9)
 
 
 def test_elevation_grade_is_per_interval_and_carried_at_rest(tmp_path):
@@ -503,15 +504,18 @@ def test_elevation_grade_is_per_interval_and_carried_at_rest(tmp_path):
     )
     c = read_cycle_csv(write_text(tmp_path, text))
     d20 = 5.0  # 20 -> 21 s decelerating from 10 to 0 m/s
-    expected = [math.atan(0.1), 0.0, math.atan(0.0 / d20), 0.0, 0.0, 0.0]
+    expected = [math.asin(0.1), 0.0, math.asin(0.0 / d20), 0.0, 0.0, 0.0]
     np.testing.assert_allclose(c.grade_rad, expected, atol=1e-15)
-    down = "time_s,speed_m_per_s,elevation_m\n0,0,50\n5,0,50.3\n6,10,50\n11,10,0\n12,0,0\n"
+    down = "time_s,speed_m_per_s,elevation_m\n0,0,50\n5,0,50.3\n6,10,50\n11,10,25\n12,0,25\n"
     g = read_cycle_csv(write_text(tmp_path, down, "down.csv")).grade_rad
     # 0->5 s at rest: takes the first moving interval's grade (5 -> 6 s: -0.3 m over 5 m)
-    assert g[0] == pytest.approx(math.atan(-0.3 / 5.0))
-    assert g[1] == pytest.approx(math.atan(-0.3 / 5.0))
-    assert g[2] == pytest.approx(math.atan(-50.0 / 50.0))
-    assert g[4] == g[3] == pytest.approx(math.atan(0.0 / 5.0))
+    assert g[0] == pytest.approx(math.asin(-0.3 / 5.0))
+    assert g[1] == pytest.approx(math.asin(-0.3 / 5.0))
+    assert g[2] == pytest.approx(math.asin(-25.0 / 50.0))
+    assert g[4] == g[3] == pytest.approx(math.asin(0.0 / 5.0))
+    cliff = "time_s,speed_m_per_s,elevation_m\n0,1,0\n1,1,5\n"
+    with pytest.raises(InvalidInputError, match="steeper than vertical"):
+        read_cycle_csv(write_text(tmp_path, cliff, "cliff.csv"))
     still = read_cycle_csv(write_text(tmp_path, "time_s,speed_m_per_s,elevation_m\n0,0,1\n1,0,2\n", "s.csv"))
     np.testing.assert_array_equal(still.grade_rad, [0.0, 0.0])
 

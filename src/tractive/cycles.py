@@ -581,7 +581,7 @@ def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.nda
     """Per-sample grade (rad) from elevation over the distance travelled.
 
     For each interval i -> i+1 with distance d > 0 (trapezoidal, along the road) the grade is
-    ``arctan(dz / d)``; it is assigned to sample i (the grade the vehicle drives on from that
+    ``arcsin(dz / d)`` (d is measured along the slope, so the rise over it is d sin(alpha)); it is assigned to sample i (the grade the vehicle drives on from that
     sample), and the last sample takes the last interval's grade. Where the vehicle does not move
     the elevation change is ignored and the grade is carried: from the last interval with
     movement, or, before the first movement, from the first interval with movement. A trace that
@@ -592,7 +592,16 @@ def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.nda
     if not moving.any():
         return np.zeros(time.size)
     with np.errstate(divide="ignore", invalid="ignore"):
-        interval = np.where(moving, np.arctan(np.diff(elevation) / np.where(moving, dist, 1.0)), np.nan)
+        ratio = np.where(moving, np.diff(elevation) / np.where(moving, dist, 1.0), np.nan)
+    steep = moving & (np.abs(ratio) >= 1.0)
+    if steep.any():
+        k = int(np.argmax(steep))
+        raise InvalidInputError(
+            f"elevation_m changes by {np.diff(elevation)[k]:g} m between {_where(k)} and {_where(k + 1)} "
+            f"while the vehicle travels only {dist[k]:g} m: steeper than vertical; smooth the elevation "
+            "or give grade instead"
+        )
+    interval = np.arcsin(ratio)
     s = pd.Series(interval).ffill().bfill().to_numpy()
     return np.append(s, s[-1])
 
