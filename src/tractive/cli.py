@@ -265,6 +265,14 @@ def vehicles_cmd(as_json):
         click.echo(f"{r['name']:<40} {r.get('title', '')}")
 
 
+@cli.command("vehicle-schema")
+def vehicle_schema_cmd():
+    """Print the JSON Schema of the vehicle file (every key, unit and range)."""
+    from .schema import vehicle_json_schema
+
+    click.echo(json.dumps(vehicle_json_schema(), indent=2))
+
+
 def main(argv=None) -> int:
     """Entry point of the ``tractive`` command; returns the exit status."""
     args = list(sys.argv[1:] if argv is None else argv)

@@ -72,7 +72,7 @@ class Body(Validated):
                                                             description="Rolling-resistance coefficient Cr0 (eq. 2)")
     rolling_resistance_speed_coefficient_s_per_m: float = quantity(
         "s/m", ge=-0.01, le=0.01, default=0.0,
-        description="Speed-dependent part Cr1 of the rolling coefficient: Cr = Cr0 + Cr1 |v|")
+        description="Speed-dependent part Cr1 of the rolling coefficient: Cr = Cr0 + Cr1 * speed")
     rotating_mass_factor: float = quantity("", ge=1.0, le=2.0, default=1.0,
                                            description="Factor on m a for rotating inertia (1: none beyond the wheels)")
     wheel_inertia_kg_m2: float = quantity("kg m^2", ge=0.0, le=100.0, default=0.0,
@@ -129,11 +129,11 @@ class Motor(Validated):
     """
 
     section: ClassVar[str] = "motor"
-    type: str = dataclasses.field(default="constant_efficiency", metadata={"choices": MOTOR_TYPES,
+    type: str = dataclasses.field(metadata={"choices": MOTOR_TYPES,
                                   "description": "Efficiency model: " + ", ".join(MOTOR_TYPES)})
-    max_power_w: float = quantity("W", gt=0.0, le=5e6, default=None, description="Peak shaft power, motoring")
-    max_torque_n_m: float = quantity("N m", gt=0.0, le=2e4, default=None, description="Peak shaft torque, motoring")
-    max_speed_rad_per_s: float = quantity("rad/s", gt=0.0, le=1e4, default=None, description="Top motor speed")
+    max_power_w: float = quantity("W", gt=0.0, le=5e6, description="Peak shaft power, motoring")
+    max_torque_n_m: float = quantity("N m", gt=0.0, le=2e4, description="Peak shaft torque, motoring")
+    max_speed_rad_per_s: float = quantity("rad/s", gt=0.0, le=1e4, description="Top motor speed")
     max_regen_power_w: float | None = quantity("W", gt=0.0, le=5e6, default=None,
                                                description="Peak shaft power in regeneration (default: max_power_w)")
     max_regen_torque_n_m: float | None = quantity("N m", gt=0.0, le=2e4, default=None,
@@ -162,7 +162,7 @@ class Motor(Validated):
             raise InvalidInputError(f"motor.type = {self.type!r} is not known{suggest(str(self.type), MOTOR_TYPES)}; "
                                     f"allowed: {', '.join(MOTOR_TYPES)}")
         super().__post_init__()
-        for key in ("max_power_w", "max_torque_n_m", "max_speed_rad_per_s") + _MOTOR_REQUIRED[self.type]:
+        for key in _MOTOR_REQUIRED[self.type]:
             if getattr(self, key) is None:
                 raise InvalidInputError(f"motor.{key} is required for motor.type = {self.type!r}")
         if self.type == "power_fraction_map" and len(self.power_fraction) != len(self.efficiency_by_power_fraction):
