@@ -110,3 +110,92 @@ def test_console_entry_point_runs_in_a_subprocess(tmp_path):
     assert proc.stderr.strip().count("\n") == 0 and "error: unknown scenario" in proc.stderr
     debug = subprocess.run([sys.executable, "-m", "tractive", "--debug", "scenario", "nope"], capture_output=True, text=True)
     assert debug.returncode == 2 and "Traceback" in debug.stderr
+
+
+SIM_KEYS = [
+    "distance_m", "duration_s", "wheel_energy_positive_j", "wheel_energy_negative_j", "battery_terminal_energy_j",
+    "battery_chemical_energy_j", "regen_energy_j", "friction_brake_energy_j", "aux_energy_j",
+    "energy_balance_residual_j", "consumption_wh_per_km", "soc_start", "soc_end", "trace_miss_s",
+]
+
+
+def test_simulate_writes_summary_series_and_figures(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--out", str(out)]) == 0
+    assert "consumption" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    for key in SIM_KEYS:
+        assert key in summary, key
+    assert 50 < summary["consumption_wh_per_km"] < 300
+    ts = pd.read_csv(out / "timeseries.csv")
+    assert {"time_s", "speed_m_per_s", "battery_current_a", "soc", "motor_torque_n_m"} <= set(ts.columns)
+    for name in ("speed.png", "power_flow.png", "battery.png", "soc.png", "motor_map.png", "energy_flow.png"):
+        assert (out / name).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_simulate_parquet_and_json(tmp_path, capsys):
+    out = tmp_path / "pq"
+    assert main(["simulate", "--vehicle", "tesla_model_3_rwd_2022", "--cycle", "wltc_class3b:low", "--out", str(out),
+                 "--format", "parquet", "--no-figures", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    ts = pd.read_parquet(out / "timeseries.parquet")
+    assert summary["duration_s"] == pytest.approx(ts["time_s"].iloc[-1])
+
+
+def test_simulate_a_user_cycle_and_vehicle_file(tmp_path, capsys):
+    cycle = tmp_path / "trip.csv"
+    cycle.write_text("time_s,speed_kmh,grade\n0,0,0\n10,50,0.02\n60,50,0.02\n70,0,0\n")
+    from tractive.presets import load_vehicle
+
+    car = tmp_path / "car.toml"
+    load_vehicle("nissan_leaf_24kwh_2016").write_toml(car)
+    assert main(["simulate", "--vehicle", str(car), "--cycle", str(cycle), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["distance_m"] == pytest.approx(50 / 3.6 * (5 + 50 + 5))
+
+
+@pytest.mark.parametrize(
+    "argv, code, message",
+    [
+        (["simulate", "--vehicle", "chevrolet_bolt", "--cycle", "udds"], 2, "nearest preset: 'chevrolet_bolt_2017'"),
+        (["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udsd"], 2, "did you mean 'udds'"),
+        (["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "missing.csv"], 2, "missing.csv"),
+        (["simulate", "--vehicle", "nope.toml", "--cycle", "udds"], 2, "does not exist"),
+        (["simulate", "--vehicle", "mitsubishi_i_miev_2016", "--cycle", "us06"], 3, "cannot follow the cycle"),
+    ],
+)
+def test_simulate_bad_input(argv, code, message, capsys):
+    assert main(argv) == code
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_simulate_bad_vehicle_file(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    from tractive.presets import load_vehicle
+
+    text = load_vehicle("chevrolet_bolt_2017").to_toml().replace("mass_kg = 1757.77", "mass_kgg = 1757.77")
+    bad.write_text(text)
+    assert main(["simulate", "--vehicle", str(bad), "--cycle", "udds"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown key 'body.mass_kgg' (did you mean 'mass_kg'?)" in err
+    bad.write_text(text.replace("mass_kgg = 1757.77", "mass_kg = -5"))
+    assert main(["simulate", "--vehicle", str(bad), "--cycle", "udds"]) == 2
+    assert "body.mass_kg = -5 kg is out of range" in capsys.readouterr().err
+    bad.write_text("name = 'x'\n[body\n")
+    assert main(["simulate", "--vehicle", str(bad), "--cycle", "udds"]) == 2
+    assert "is not valid TOML" in capsys.readouterr().err
+
+
+def test_range_json(capsys, tmp_path):
+    assert main(["range", "--vehicle", "nissan_leaf_24kwh_2016", "--cycle", "udds", "--json", "--out", str(tmp_path)]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert {"range_km", "usable_energy_j", "cycles_completed"} <= set(s)
+    assert 80 < s["range_km"] < 250
+    assert (tmp_path / "soc_trace.csv").exists()
+
+
+def test_vehicles_list(capsys):
+    assert main(["vehicles", "--json"]) == 0
+    names = [v["name"] for v in json.loads(capsys.readouterr().out)]
+    assert "mercedes_c_class_paper" in names and len(names) >= 20

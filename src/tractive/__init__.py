@@ -19,10 +19,14 @@ from .cycles import DriveCycle, list_cycles, load_cycle, read_cycle_csv
 from .drivetrain import Drivetrain, simulate_drivetrain
 from .errors import InfeasibleDemandError, InvalidInputError, TractiveError
 from .motor import PMDCMotor
+from .presets import list_presets, load_vehicle
 from .profiles import BreakpointTable
+from .range import estimate_range
 from .results import DrivetrainResult, EnergyLedger
 from .roadload import RoadLoadParameters
 from .scenarios import get_scenario, list_scenarios, run_paper, run_scenario
+from .simulate import simulate
+from .vehicle import Vehicle, read_vehicle_toml
 
 __version__ = "0.1.0"
 
@@ -48,4 +52,10 @@ __all__ = [
     "run_paper",
     "run_scenario",
     "simulate_drivetrain",
+    "simulate",
+    "estimate_range",
+    "list_presets",
+    "load_vehicle",
+    "read_vehicle_toml",
+    "Vehicle",
 ]

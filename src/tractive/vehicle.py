@@ -504,6 +504,11 @@ def _check_cell_keys(table_: dict) -> dict:
             raise InvalidInputError(f"unknown key 'battery.{key}'{suggest(key, names)}; valid keys: {', '.join(names)}")
     if "cells_in_series" not in table_ or "cells_in_parallel" not in table_:
         raise InvalidInputError("battery cell keys need battery.cells_in_series and battery.cells_in_parallel")
+    pack_level = [k for k in ("capacity_ah", "emf_v", "ocv_soc", "ocv_v", "internal_resistance_ohm", "resistance_soc",
+                              "resistance_ohm") if k in table_]
+    if pack_level:
+        raise InvalidInputError(f"battery.{', battery.'.join(pack_level)} cannot be given with cell keys: the pack "
+                                "values follow from the cells; give either pack values or cell values")
     return dict(table_)
 
 

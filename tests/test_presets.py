@@ -1,0 +1,339 @@
+"""Tests of tractive.presets and the vehicle files shipped in tractive/data/vehicles.
+
+The expected values below are literals copied from the project's reference table
+(fastsim_bev_parameters.csv) and from the paper; the tests never read the reference data set
+itself, only the package's own files.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tractive import InvalidInputError
+from tractive.presets import list_presets, load_vehicle, preset_table
+from tractive.scenarios import PAPER_VEHICLE
+from tractive.vehicle import Vehicle, dumps_toml, read_vehicle_toml
+
+DATA = resources.files("tractive") / "data"
+VEHICLES = DATA / "vehicles"
+RPM = 2.0 * math.pi / 60.0
+
+# Straight from fastsim_bev_parameters.csv (mass: mass_kg_override if given, else
+# mass_kg_fastsim3_total). kW and kWh as in the file.
+FASTSIM_ROWS = {
+    "chevrolet_bolt_2017": dict(
+        mass_kg=1757.77, drag_coef=0.29, frontal_area_m2=2.845, wheel_rr_coef=0.0073, wheel_radius_m=0.336,
+        wheel_inertia_kg_m2=0.815, num_wheels=4, motor_max_kw=150.0, battery_max_kw=160.0, battery_kwh=60.0,
+        min_soc=0.05, max_soc=0.98, trans_eff=0.98, aux_kw=0.25, max_regen=0.98, motor_eff_map=None),
+    "renault_zoe_ze50_r135_2022": dict(
+        mass_kg=1600.0, drag_coef=0.33, frontal_area_m2=2.5121646, wheel_rr_coef=0.009, wheel_radius_m=0.31045,
+        wheel_inertia_kg_m2=0.815, num_wheels=4, motor_max_kw=100.0, battery_max_kw=1000.0, battery_kwh=54.66,
+        min_soc=0.029, max_soc=0.98, trans_eff=0.92, aux_kw=0.25, max_regen=0.98, motor_eff_map=None),
+    "tesla_model_y_rwd_2022": dict(
+        mass_kg=1909.0, drag_coef=0.23, frontal_area_m2=2.45, wheel_rr_coef=0.006, wheel_radius_m=0.36295,
+        wheel_inertia_kg_m2=0.815, num_wheels=4, motor_max_kw=255.0, battery_max_kw=219.2361039, battery_kwh=62.0,
+        min_soc=0.05, max_soc=0.98, trans_eff=0.98, aux_kw=0.2, max_regen=0.98,
+        motor_eff_map=[0.84, 0.86, 0.88, 0.9, 0.91, 0.92, 0.94, 0.95, 0.95, 0.94, 0.93]),
+}
+FASTSIM_DEFAULT_MAP = (0.84, 0.86, 0.88, 0.90, 0.91, 0.92, 0.94, 0.95, 0.95, 0.94, 0.93)
+POWER_FRACTION_GRID = (0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0)
+EXTRA_PRESETS = {"mercedes_c_class_paper", "nissan_leaf_2013_measured_cells"}
+
+
+def _cell_table():
+    """The shipped Leaf cell table: (soc, ocv_v, r0_dis_ohm), SOC increasing, measured rows only."""
+    text = (DATA / "battery" / "nissan_leaf_2013_cell_hppc25C_ocv_r0.csv").read_text(encoding="utf-8")
+    rows = sorted((float(r["soc"]), float(r["ocv_v"]), float(r["r0_dis_ohm"]))
+                  for r in csv.DictReader(io.StringIO(text)) if r["ocv_v"])
+    return tuple(np.array(c) for c in zip(*rows))
+
+
+def _readme_table_names() -> list[str]:
+    text = (VEHICLES / "README.md").read_text(encoding="utf-8")
+    return re.findall(r"^\| `([a-z0-9_]+)` \|", text, flags=re.MULTILINE)
+
+
+# --------------------------------------------------------------------------------------------------
+# The library of presets
+# --------------------------------------------------------------------------------------------------
+
+def test_list_presets_is_sorted_and_matches_files():
+    names = list_presets()
+    assert names == sorted(names)
+    assert len(names) == 22
+    assert EXTRA_PRESETS | set(FASTSIM_ROWS) <= set(names)
+    stems = sorted(p.name[:-5] for p in VEHICLES.iterdir() if p.name.endswith(".toml"))
+    assert names == stems
+    for name in names:
+        assert re.fullmatch(r"[a-z0-9]+(_[a-z0-9]+)*", name), name
+
+
+@pytest.mark.parametrize("name", list_presets())
+def test_preset_loads_and_round_trips(name):
+    v = load_vehicle(name)
+    assert isinstance(v, Vehicle)
+    assert v.name and v.description and v.source
+    assert read_vehicle_toml(v.to_toml(), is_text=True) == v
+    # The shipped file is the canonical text of the vehicle (as the build script writes it).
+    assert (VEHICLES / f"{name}.toml").read_text(encoding="utf-8") == v.to_toml()
+
+
+def test_presets_are_cached():
+    assert load_vehicle("chevrolet_bolt_2017") is load_vehicle("chevrolet_bolt_2017")
+    assert load_vehicle("Chevrolet Bolt 2017") is load_vehicle("chevrolet_bolt_2017")
+
+
+def test_preset_table():
+    table = preset_table()
+    assert isinstance(table, pd.DataFrame)
+    assert list(table["name"]) == list_presets()
+    assert list(table.columns) == ["name", "title", "mass_kg", "drag_coefficient", "frontal_area_m2", "coast_down",
+                                   "motor_type", "max_power_w", "usable_energy_j", "source"]
+    bolt = table.set_index("name").loc["chevrolet_bolt_2017"]
+    assert bolt["title"] == "2017 Chevrolet Bolt"
+    assert bolt["mass_kg"] == 1757.77
+    assert bolt["drag_coefficient"] == 0.29
+    assert bolt["motor_type"] == "power_fraction_map"
+    assert bolt["max_power_w"] == 150e3
+    assert bolt["usable_energy_j"] == load_vehicle("chevrolet_bolt_2017").battery.usable_energy_j
+    assert table.set_index("name").loc["mercedes_c_class_paper", "motor_type"] == "pmdc"
+    assert table["usable_energy_j"].gt(0).all()
+
+
+# --------------------------------------------------------------------------------------------------
+# FASTSim presets against the source table
+# --------------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", sorted(FASTSIM_ROWS))
+def test_fastsim_values_match_the_source(name):
+    row = FASTSIM_ROWS[name]
+    v = load_vehicle(name)
+    assert v.body.mass_kg == row["mass_kg"]
+    assert v.body.drag_coefficient == row["drag_coef"]
+    assert v.body.frontal_area_m2 == row["frontal_area_m2"]
+    assert v.body.rolling_resistance_coefficient == row["wheel_rr_coef"]
+    assert v.body.wheel_radius_m == row["wheel_radius_m"]
+    assert v.body.wheel_inertia_kg_m2 == row["wheel_inertia_kg_m2"]
+    assert v.body.wheel_count == row["num_wheels"]
+    assert v.body.rotating_mass_factor == 1.0
+    assert v.road_load is None
+    assert v.transmission.efficiency == row["trans_eff"]
+    assert v.transmission.gear_ratio == 9.0
+    assert v.motor.type == "power_fraction_map"
+    assert v.motor.max_power_w == pytest.approx(row["motor_max_kw"] * 1e3, rel=1e-12)
+    assert v.motor.max_torque_n_m == pytest.approx(row["motor_max_kw"] * 1e3 / (4000 * RPM), rel=1e-10)
+    assert v.motor.max_speed_rad_per_s == pytest.approx(14000 * RPM, rel=1e-10)
+    assert v.motor.regen_power_limit_w == v.motor.max_power_w
+    assert v.motor.regen_torque_limit_n_m == v.motor.max_torque_n_m
+    assert v.motor.power_fraction == POWER_FRACTION_GRID
+    expected_map = FASTSIM_DEFAULT_MAP if row["motor_eff_map"] is None else tuple(row["motor_eff_map"])
+    assert v.motor.efficiency_by_power_fraction == pytest.approx(expected_map, abs=1e-12)
+    assert v.regen.max_fraction == row["max_regen"]
+    assert v.regen.fade_speed_m_per_s == 3.0
+    assert v.battery.soc_min == row["min_soc"]
+    assert v.battery.soc_max == row["max_soc"]
+    assert v.battery.max_discharge_power_w == pytest.approx(row["battery_max_kw"] * 1e3, rel=1e-12)
+    assert v.battery.max_charge_power_w == v.battery.max_discharge_power_w
+    assert v.battery.cells_in_series == 96
+    assert v.battery.cells_in_parallel is None
+    assert v.auxiliary.power_w == pytest.approx(row["aux_kw"] * 1e3, rel=1e-12)
+    assert v.ambient.wind_speed_m_per_s == 0.0
+    assert v.ambient.density_kg_per_m3 == 1.225
+    assert "fastsim_bev_parameters.csv" in v.source and "LICENSE-fastsim-data.txt" in v.source
+
+
+@pytest.mark.parametrize("name", sorted(FASTSIM_ROWS))
+def test_fastsim_usable_energy_matches_kwh_times_soc_window(name):
+    # capacity_ah is chosen so that the energy at the OCV between SOC 0 and 1 is battery_kwh. The
+    # OCV is not flat (3.42 V per cell at SOC 0 to 4.18 V at SOC 1), so the energy between
+    # soc_min and soc_max is not exactly battery_kwh x (soc_max - soc_min): a window that leaves
+    # out the low-voltage bottom holds a little more than its share. For these windows the excess
+    # is below 0.5 %; with this OCV table even a window of 0.8 of the range at either end
+    # (0-0.8 or 0.2-1) is off by less than 2 %. So 3 % allows for the OCV shape with margin, and
+    # still catches a wrong unit, a wrong cell count or an SOC window that was not applied.
+    row = FASTSIM_ROWS[name]
+    expected_j = row["battery_kwh"] * 3.6e6 * (row["max_soc"] - row["min_soc"])
+    assert load_vehicle(name).battery.usable_energy_j == pytest.approx(expected_j, rel=0.03)
+
+
+def test_fastsim_pack_has_the_leaf_cell_ocv_shape():
+    soc, ocv, _ = _cell_table()
+    bat = load_vehicle("chevrolet_bolt_2017").battery
+    inside = np.clip(soc, 0.0, 1.0)
+    np.testing.assert_allclose(bat.emf_at(inside), 96 * ocv, rtol=1e-10)
+    assert bat.ocv_soc[0] == 0.0 and bat.ocv_soc[-1] == 1.0
+    # SOC 0 is extrapolated linearly from the lowest measured segment.
+    slope = (ocv[1] - ocv[0]) / (soc[1] - soc[0])
+    assert bat.ocv_v[0] == pytest.approx(96 * (ocv[0] - soc[0] * slope), rel=1e-10)
+
+
+# --------------------------------------------------------------------------------------------------
+# The two presets that are not rows of the FASTSim table
+# --------------------------------------------------------------------------------------------------
+
+def test_leaf_measured_cells_pack():
+    soc, ocv, r0 = _cell_table()
+    v = load_vehicle("nissan_leaf_2013_measured_cells")
+    bat = v.battery
+    assert (bat.cells_in_series, bat.cells_in_parallel) == (96, 2)
+    assert bat.capacity_ah == pytest.approx(2 * 31.23, rel=1e-12)
+    assert (bat.soc_min, bat.soc_max) == (0.05, 0.95)
+    assert bat.internal_resistance_ohm is None
+    assert float(bat.resistance_at(0.5)) == pytest.approx(96 / 2 * np.interp(0.5, soc, r0), rel=1e-10)
+    assert float(bat.resistance_at(0.3)) == pytest.approx(96 / 2 * np.interp(0.3, soc, r0), rel=1e-10)
+    assert float(bat.emf_at(0.5)) == pytest.approx(96 * np.interp(0.5, soc, ocv), rel=1e-10)
+    # Everything else is the FASTSim "2016 Leaf 24 kWh" row.
+    base = load_vehicle("nissan_leaf_24kwh_2016")
+    assert v.body == base.body and v.motor == base.motor and v.transmission == base.transmission
+    assert v.body.mass_kg == 1612.897 and v.motor.max_power_w == 80e3
+
+
+def test_c_class_paper_preset():
+    v = load_vehicle("mercedes_c_class_paper")
+    assert v.body.mass_kg == 1625.0 == PAPER_VEHICLE.mass_kg
+    assert v.body.drag_coefficient == 0.26
+    assert v.body.frontal_area_m2 == 2.2
+    assert v.body.rolling_resistance_coefficient == 0.013
+    assert v.body.wheel_radius_m == 0.317
+    assert v.ambient.wind_speed_m_per_s == 1.25
+    assert v.ambient.gravity_m_per_s2 == 9.81
+    assert v.ambient.density_kg_per_m3 == 1.225
+    m = v.motor
+    assert m.type == "pmdc"
+    assert (m.motor_constant_v_s_per_rad, m.armature_resistance_ohm) == (3.0, 0.1)
+    assert m.max_torque_n_m == 550.0
+    assert m.max_power_w == pytest.approx(384.87 * 745.7, rel=1e-5)
+    assert m.max_speed_rad_per_s == pytest.approx(6000 * RPM, rel=1e-10)
+    # 250 km/h at 6000 rpm through the one fixed ratio and the 0.317 m wheel.
+    top_speed_kmh = m.max_speed_rad_per_s / v.transmission.gear_ratio * v.body.wheel_radius_m * 3.6
+    assert top_speed_kmh == pytest.approx(250.0, rel=1e-9)
+    assert v.transmission.efficiency == 0.97
+    assert (v.regen.max_fraction, v.regen.fade_speed_m_per_s) == (0.9, 3.0)
+    bat = v.battery
+    assert (bat.cells_in_series, bat.cells_in_parallel) == (51, 3)
+    assert bat.capacity_ah == pytest.approx(3 * 31.23, rel=1e-12)
+    assert bat.internal_resistance_ohm == pytest.approx(51 * 1.57e-3 / 3, rel=1e-10)
+    assert (bat.soc_min, bat.soc_max) == (0.1, 0.9)
+    assert float(bat.emf_at(0.5)) == pytest.approx(200.0, abs=1.0)  # the paper's EMF
+    assert v.auxiliary.power_w == 300.0
+
+
+# --------------------------------------------------------------------------------------------------
+# load_vehicle with files, and its errors
+# --------------------------------------------------------------------------------------------------
+
+def test_load_vehicle_by_path(tmp_path):
+    bolt = load_vehicle("chevrolet_bolt_2017")
+    path = tmp_path / "my_car.toml"
+    path.write_text(bolt.to_toml(), encoding="utf-8")
+    assert load_vehicle(path) == bolt
+    assert load_vehicle(str(path)) == bolt
+    other = tmp_path / "vehicle_without_suffix"
+    other.write_text(bolt.replace(**{"body.mass_kg": 1900.0}).to_toml(), encoding="utf-8")
+    assert load_vehicle(str(other)).body.mass_kg == 1900.0
+
+
+def test_load_vehicle_missing_toml_file(tmp_path):
+    with pytest.raises(InvalidInputError, match="does not exist"):
+        load_vehicle(str(tmp_path / "nowhere.toml"))
+
+
+@pytest.mark.parametrize("typed, nearest", [
+    ("chevrolet_bolt", "chevrolet_bolt_2017"),
+    ("tesla_model_3_rwd_2021", "tesla_model_3_rwd_2022"),
+    ("c_class", "mercedes_c_class_paper"),
+])
+def test_unknown_preset_names_the_nearest(typed, nearest):
+    with pytest.raises(InvalidInputError) as info:
+        load_vehicle(typed)
+    message = str(info.value)
+    assert f"nearest preset: '{nearest}'" in message
+    assert ", ".join(list_presets()) in message
+
+
+def test_load_vehicle_rejects_a_non_string():
+    with pytest.raises(InvalidInputError, match="preset name or a file path"):
+        load_vehicle(42)
+
+
+def _write_variant(tmp_path, edit) -> Path:
+    data = load_vehicle("chevrolet_bolt_2017").to_dict()
+    edit(data)
+    path = tmp_path / "variant.toml"
+    path.write_text(dumps_toml(data), encoding="utf-8")
+    return path
+
+
+def test_typo_key_is_named_with_suggestion(tmp_path):
+    def edit(d):
+        d["body"]["mass_kgg"] = d["body"].pop("mass_kg")
+
+    with pytest.raises(InvalidInputError) as info:
+        load_vehicle(_write_variant(tmp_path, edit))
+    message = str(info.value)
+    assert "mass_kgg" in message
+    assert "did you mean 'mass_kg'" in message
+
+
+def test_negative_mass_names_the_key_and_range(tmp_path):
+    def edit(d):
+        d["body"]["mass_kg"] = -1.0
+
+    with pytest.raises(InvalidInputError) as info:
+        load_vehicle(_write_variant(tmp_path, edit))
+    message = str(info.value)
+    assert "body.mass_kg" in message
+    assert "> 0 kg and <= 100000 kg" in message
+
+
+# --------------------------------------------------------------------------------------------------
+# Package data: attribution and licences
+# --------------------------------------------------------------------------------------------------
+
+def test_every_vehicle_file_is_in_the_readme_table():
+    listed = _readme_table_names()
+    assert len(listed) == len(set(listed))
+    files = sorted(p.name for p in VEHICLES.iterdir() if p.is_file())
+    presets = sorted(name[:-5] for name in files if name.endswith(".toml"))
+    assert sorted(listed) == presets
+    others = set(files) - {f"{p}.toml" for p in presets}
+    assert others == {"README.md", "LICENSE-fastsim-data.txt"}
+    readme = (VEHICLES / "README.md").read_text(encoding="utf-8")
+    assert "LICENSE-fastsim-data.txt" in readme
+    assert "FASTSim" in (VEHICLES / "LICENSE-fastsim-data.txt").read_text(encoding="utf-8")
+
+
+def test_battery_data_has_origin_and_licence():
+    names = sorted(p.name for p in (DATA / "battery").iterdir() if p.is_file())
+    assert names == ["LICENSE-nissan-leaf-data.txt", "README.md", "nissan_leaf_2013_cell_hppc25C_ocv_r0.csv"]
+    readme = (DATA / "battery" / "README.md").read_text(encoding="utf-8")
+    for needle in ("ORNL", "10.5281/zenodo.2580327",
+                   "batterysim/nissan-leaf-data", "MIT"):
+        assert needle in readme
+    assert "MIT License" in (DATA / "battery" / "LICENSE-nissan-leaf-data.txt").read_text(encoding="utf-8")
+    soc, ocv, r0 = _cell_table()
+    assert len(soc) == 10 and ocv.max() == 4.182 and ocv.min() == 3.531
+
+
+def test_cell_keys_and_pack_values_are_not_mixed():
+    from tractive.errors import InvalidInputError
+    from tractive.vehicle import read_vehicle_toml
+
+    text = load_vehicle("chevrolet_bolt_2017").to_toml()
+    start = text.index("[battery]")
+    end = text.index("[auxiliary]")
+    mixed = text[:start] + (
+        "[battery]\ncells_in_series = 96\ncells_in_parallel = 2\ncell_capacity_ah = 33.1\ncell_emf_v = 3.7\n"
+        "cell_resistance_ohm = 0.0016\ncapacity_ah = 999\nsoc_min = 0.1\nsoc_max = 0.9\n\n"
+    ) + text[end:]
+    with pytest.raises(InvalidInputError, match="battery.capacity_ah cannot be given with cell keys"):
+        read_vehicle_toml(mixed, is_text=True)
