@@ -15,6 +15,7 @@ def test_readme_python_example_runs(tmp_path, monkeypatch, capsys):
         exec(compile(code, "README.md", "exec"), {})
     out = capsys.readouterr().out
     assert "0.797 kWh motoring" in out
+    assert "Wh/km at the battery terminals" in out and "km by the shortcut" in out
 
 
 def test_quick_start_is_two_make_targets():

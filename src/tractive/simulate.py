@@ -186,14 +186,16 @@ def _soc_trajectory(vehicle: Vehicle, p_term, h, soc0):
 _LIMIT_NAMES = ("motor power", "motor torque", "motor speed", "battery power")
 
 
-def _shortfalls(vehicle: Vehicle, s: _Steps, emf, res):
-    """How far each step's demand exceeds each limit (0 where within), in the limit's unit."""
+def _shortfalls(vehicle: Vehicle, s: _Steps, emf, res, slack: float = 1.0 + _LIMIT_SLACK):
+    """How far each step's demand exceeds each limit (0 where within), in the limit's unit.
+
+    ``slack`` is the factor on each limit below which a demand counts as within it.
+    """
     m, b = vehicle.motor, vehicle.battery
     motoring = s.p_shaft > 0.0
     p_batt_max = bat.max_power_w(emf, res)
     if b.max_discharge_power_w is not None:
         p_batt_max = np.minimum(p_batt_max, b.max_discharge_power_w)
-    slack = 1.0 + _LIMIT_SLACK
     return {
         "motor power": np.where(motoring & (s.p_shaft > m.max_power_w * slack), s.p_shaft - m.max_power_w, 0.0),
         "motor torque": np.where(motoring & (s.t_motor > m.max_torque_n_m * slack), s.t_motor - m.max_torque_n_m, 0.0),
@@ -238,7 +240,8 @@ def _achievable_trace(vehicle: Vehicle, t, v_cycle, grade, emf, res, limited):
 
         def within(v1):
             s = _chain(vehicle, np.array([v[k]]), np.array([v1]), h, g)
-            return not any(float(x[0]) > 0.0 for x in _shortfalls(vehicle, s, e, r).values())
+            # strict limits here, so that the speed found lies within them, not within the slack
+            return not any(float(x[0]) > 0.0 for x in _shortfalls(vehicle, s, e, r, slack=1.0).values())
 
         target = v_cycle[k + 1]
         if within(target):
@@ -335,7 +338,7 @@ def _result(vehicle, cycle, name, t, v, v_cycle, grade_samples, s: _Steps, emf, 
     terminal_v = bat.terminal_voltage_v(emf, current, res)
     p_internal = bat.internal_loss_w(current, res)
     p_chem = bat.chemical_power_w(emf, current)
-    friction = s.p_wheel_motor - s.p_wheel
+    friction = s.p_wheel_motor - s.p_wheel + 0.0  # + 0.0 turns -0.0 into 0.0
     trans_loss = s.p_shaft - s.p_wheel_motor
     motor_loss = s.p_elec - s.p_shaft
     conv_loss = s.p_dc - s.p_elec
