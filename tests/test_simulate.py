@@ -207,3 +207,23 @@ def test_bad_arguments():
         simulate(CAR, load_cycle("udds"), initial_soc=1.5)
     with pytest.raises(InvalidInputError, match="must be a tractive DriveCycle"):
         simulate(CAR, "udds")
+
+
+def _presets():
+    from tractive.presets import list_presets
+
+    return list_presets()
+
+
+@pytest.mark.parametrize("preset", _presets())
+def test_ledger_balances_for_every_preset_on_every_cycle(preset):
+    from tractive.presets import load_vehicle
+
+    vehicle = load_vehicle(preset)
+    for cycle_name in list_cycles():
+        r = simulate(vehicle, load_cycle(cycle_name), on_limit="continue")
+        led = r.ledger
+        # identities hold per step; only rounding remains (see test_ledger_balances_on_every_cycle)
+        assert abs(led.residual_j) < 1e-9 * led.throughput_j, cycle_name
+        assert led["friction_brake_energy_j"] >= -1e-9 and led["motor_loss_j"] > 0, cycle_name
+        assert r.summary["regen_energy_j"] <= -led["wheel_energy_negative_j"] + led["aux_energy_j"], cycle_name
