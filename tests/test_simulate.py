@@ -172,8 +172,8 @@ def test_soc_follows_the_current():
 
 
 def test_soc_window_is_reported_when_left():
-    low = CAR.replace(**{"battery.initial_soc": 0.06})
-    s = simulate(low, load_cycle("wltc_class3b")).summary
+    low = CAR.replace(**{"battery.initial_soc": 0.08})
+    s = simulate(low, load_cycle("udds")).summary  # uses about 0.044 of SOC: ends below soc_min 0.05
     assert s["soc_window_left"] and s["soc_window_left_at_s"] > 0
 
 
@@ -227,3 +227,17 @@ def test_ledger_balances_for_every_preset_on_every_cycle(preset):
         assert abs(led.residual_j) < 1e-9 * led.throughput_j, cycle_name
         assert led["friction_brake_energy_j"] >= -1e-9 and led["motor_loss_j"] > 0, cycle_name
         assert r.summary["regen_energy_j"] <= -led["wheel_energy_negative_j"] + led["aux_energy_j"], cycle_name
+
+
+def test_an_empty_battery_is_refused():
+    long = load_cycle("hwfet").repeat(60)  # about 1000 km
+    with pytest.raises(InfeasibleDemandError, match=r"the battery is empty \(SOC below 0\) at t = "):
+        simulate(CAR, long)
+
+
+def test_stop_at_soc_cuts_the_run():
+    long = load_cycle("hwfet").repeat(20)
+    r = simulate(CAR, long, stop_at_soc=0.5)
+    soc = r.timeseries["soc"].to_numpy()
+    assert soc[-1] <= 0.5 < soc[-2]
+    assert r.summary["distance_m"] < long.distance_m

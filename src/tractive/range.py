@@ -77,7 +77,7 @@ def estimate_range(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "erro
                                 f"allowed: at most {_MAX_REPEATS}")
     while True:
         long = cycle.repeat(repeats, name=f"{cycle.name} x{repeats}")
-        sim = simulate(full, long, on_limit=on_limit)
+        sim = simulate(full, long, on_limit=on_limit, stop_at_soc=b.soc_min)
         soc = sim.timeseries["soc"].to_numpy()
         if soc[-1] <= b.soc_min:
             break

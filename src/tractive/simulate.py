@@ -267,7 +267,7 @@ def _achievable_trace(vehicle: Vehicle, t, v_cycle, grade, emf, res, limited):
 
 
 def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", initial_soc: float | None = None,
-             name: str | None = None) -> SimulationResult:
+             stop_at_soc: float | None = None, name: str | None = None) -> SimulationResult:
     """Simulate ``vehicle`` over ``cycle`` with the backward chain.
 
     Parameters
@@ -282,6 +282,9 @@ def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", in
         the trace miss.
     initial_soc
         SOC at the start (default: the battery's ``initial_soc``, else its ``soc_max``).
+    stop_at_soc
+        End the run at the first sample where the SOC has fallen to this value (used by the
+        range estimate); the cycle is cut there.
     name
         Name of the run (default: ``'<vehicle> on <cycle>'``).
 
@@ -323,6 +326,21 @@ def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", in
         if any((x > 0.0).any() for x in over_after.values()):
             _raise_trace_miss(t[1:], over_after)
 
+    if stop_at_soc is not None and np.any(soc_end <= stop_at_soc):
+        k = int(np.argmax(soc_end <= stop_at_soc)) + 1  # sample index where the SOC is reached
+        if k < t.size - 1:
+            part = DriveCycle(cycle.name, t[: k + 1], v_cycle[: k + 1], grade_samples[: k + 1], source=cycle.source)
+            return simulate(vehicle, part, on_limit=on_limit, initial_soc=soc0, stop_at_soc=stop_at_soc, name=name)
+    empty = (soc_end < 0.0) | (soc_end > 1.0)
+    if stop_at_soc is not None:
+        empty[-1:] = False  # the step that crosses the stop is kept, for the caller to interpolate
+    if empty.any():
+        k = int(np.argmax(empty))
+        state = "empty (SOC below 0)" if soc_end[k] < 0.0 else "overfull (SOC above 1)"
+        raise InfeasibleDemandError(
+            f"the battery is {state} at t = {t[k + 1]:g} s: the cycle needs more charge than the pack can give or "
+            f"take (capacity {b.capacity_ah:g} A h, start SOC {soc0:g}); use a shorter cycle or a larger pack"
+        )
     return _result(vehicle, cycle, name, t, v, v_cycle, grade_samples, steps, emf, res, current, soc0, soc_end, limited)
 
 
