@@ -169,39 +169,67 @@ def plot_drivetrain_result(result, out_dir, *, overwrite: bool = False) -> list[
     return paths
 
 
-def _energy_flow_figure(plt, result):
-    """Bar chart of the ledger: every supply, use and reference entry, and the residual."""
+#: Colours and legend labels of ledger entries by category.
+LEDGER_COLOURS = {
+    "supply": ("tab:blue", "supply"),
+    "loss": ("tab:orange", "losses"),
+    "brake": ("tab:red", "friction brakes"),
+    "aux": ("tab:olive", "auxiliary load"),
+    "work_pos": ("tab:purple", "work, driving / motoring"),
+    "work_neg": ("tab:green", "work, braking / regenerating (negative)"),
+    "info": ("tab:gray", "reference (not summed)"),
+    "residual": ("black", "balance residual"),
+}
+
+
+def ledger_category(entry) -> str:
+    """Category of a ledger entry for :data:`LEDGER_COLOURS`."""
+    if entry.side in ("supply", "info"):
+        return entry.side
+    if "loss" in entry.key:
+        return "loss"
+    if "friction" in entry.key or "brake" in entry.key:
+        return "brake"
+    if entry.key.startswith("aux"):
+        return "aux"
+    return "work_neg" if entry.energy_j < 0 else "work_pos"
+
+
+def ledger_figure(plt, result, *, xlabel: str):
+    """Horizontal bar chart of a ledger: every supply, use and reference entry, and the residual."""
+    from matplotlib.patches import Patch
+
     ledger = result.ledger
-    fig, ax = plt.subplots(figsize=(9, 5), layout="constrained")
-    labels, values, colours = [], [], []
+    labels, values, cats = [], [], []
     for e in ledger.entries:
-        labels.append(e.key.removesuffix("_j").replace("_", " ") + ("" if e.side != "info" else " (reference)"))
+        labels.append(e.key.removesuffix("_j").replace("_", " ") + (" (reference)" if e.side == "info" else ""))
         values.append(e.energy_j / J_PER_KWH)
-        if e.side == "supply":
-            colours.append("tab:blue")
-        elif e.side == "info":
-            colours.append("tab:gray")
-        elif "loss" in e.key:
-            colours.append("tab:orange")
-        else:
-            colours.append("tab:green" if e.energy_j < 0 else "tab:purple")
+        cats.append(ledger_category(e))
     labels.append("balance residual")
     values.append(ledger.residual_j / J_PER_KWH)
-    colours.append("tab:red")
+    cats.append("residual")
+    fig, ax = plt.subplots(figsize=(9, 0.32 * len(labels) + 1.8), layout="constrained")
     y = np.arange(len(labels))
-    ax.barh(y, values, color=colours)
+    ax.barh(y, values, color=[LEDGER_COLOURS[c][0] for c in cats])
     span = max(abs(v) for v in values) or 1.0
     for yi, v in enumerate(values):
         ax.text(v + (0.02 if v >= 0 else -0.02) * span, yi, f"{v:+.4f} kWh", va="center",
                 ha="left" if v >= 0 else "right", fontsize=8)
-    ax.set_xlim(-span * 1.45 if min(values) < 0 else -0.05 * span, span * 1.45)
+    ax.set_xlim(-span * 0.8 if min(values) < 0 else -0.05 * span, span * 1.3)
     ax.set_yticks(y, labels)
     ax.invert_yaxis()
     ax.axvline(0.0, color="k", linewidth=0.8)
-    ax.set_xlabel("energy [kWh]  (supply = losses + storage + shaft work + residual)")
-    ax.set_title(f"{result.name}: energy ledger (blue supply, orange losses, purple/green shaft work)")
+    ax.set_xlabel(xlabel)
+    ax.set_title(f"{result.name}: energy ledger")
     ax.grid(True, axis="x", alpha=0.3)
+    used = [c for c in LEDGER_COLOURS if c in cats and c != "residual"]
+    ax.legend(handles=[Patch(color=LEDGER_COLOURS[c][0], label=LEDGER_COLOURS[c][1]) for c in used],
+              loc="best", fontsize=8)
     return fig
+
+
+def _energy_flow_figure(plt, result):
+    return ledger_figure(plt, result, xlabel="energy [kWh]  (supply = losses + storage + shaft work + residual)")
 
 
 def _road_load_figure(plt, result):

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from .io import prepare_output_dir
-from .plotting import _MODE_COLOURS, _pyplot, _save
-from .units import J_PER_KWH, m_per_s_to_kmh, rad_per_s_to_rpm
+from .plotting import _MODE_COLOURS, _pyplot, _save, ledger_figure
+from .units import m_per_s_to_kmh, rad_per_s_to_rpm
 
 __all__ = ["CYCLE_FIGURES", "plot_simulation_result"]
 
@@ -308,62 +308,7 @@ def _motor_map_figure(plt, result, vehicle):
 
 # -- 6. energy flow ---------------------------------------------------------------------------------
 
-_ENERGY_COLOURS = {
-    "supply": ("tab:blue", "supply"),
-    "loss": ("tab:orange", "losses"),
-    "brake": ("tab:red", "friction brakes"),
-    "aux": ("tab:olive", "auxiliary load"),
-    "wheel_pos": ("tab:purple", "wheel work, driving"),
-    "wheel_neg": ("tab:green", "wheel work, braking (negative)"),
-    "info": ("tab:gray", "reference (not summed)"),
-    "residual": ("black", "balance residual"),
-}
-
-
-def _energy_category(entry) -> str:
-    if entry.side in ("supply", "info"):
-        return entry.side
-    if "loss" in entry.key:
-        return "loss"
-    if "friction" in entry.key or "brake" in entry.key:
-        return "brake"
-    if entry.key.startswith("aux"):
-        return "aux"
-    return "wheel_neg" if entry.energy_j < 0 else "wheel_pos"
-
-
 def _energy_flow_figure(plt, result, vehicle):
-    """Bar chart of the ledger: every supply, use and reference entry, and the residual.
-
-    Laid out as :func:`tractive.plotting._energy_flow_figure` (whose colour legend names the
-    drivetrain run's shaft-work entries), coloured by the vehicle run's categories.
-    """
-    from matplotlib.patches import Patch
-
-    ledger = result.ledger
-    labels, values, cats = [], [], []
-    for e in ledger.entries:
-        labels.append(e.key.removesuffix("_j").replace("_", " ") + (" (reference)" if e.side == "info" else ""))
-        values.append(e.energy_j / J_PER_KWH)
-        cats.append(_energy_category(e))
-    labels.append("balance residual")
-    values.append(ledger.residual_j / J_PER_KWH)
-    cats.append("residual")
-    fig, ax = plt.subplots(figsize=(9, 0.32 * len(labels) + 1.8), layout="constrained")
-    y = np.arange(len(labels))
-    ax.barh(y, values, color=[_ENERGY_COLOURS[c][0] for c in cats])
-    span = max(abs(v) for v in values) or 1.0
-    for yi, v in enumerate(values):
-        ax.text(v + (0.02 if v >= 0 else -0.02) * span, yi, f"{v:+.4f} kWh", va="center",
-                ha="left" if v >= 0 else "right", fontsize=8)
-    ax.set_xlim(-span * 0.8 if min(values) < 0 else -0.05 * span, span * 1.3)
-    ax.set_yticks(y, labels)
-    ax.invert_yaxis()
-    ax.axvline(0.0, color="k", linewidth=0.8)
-    ax.set_xlabel("energy [kWh]  (supply = losses + auxiliary + friction brakes + net wheel work + residual)")
-    ax.set_title(f"{result.name}: energy ledger")
-    ax.grid(True, axis="x", alpha=0.3)
-    used = [c for c in _ENERGY_COLOURS if c in cats and c != "residual"]
-    ax.legend(handles=[Patch(color=_ENERGY_COLOURS[c][0], label=_ENERGY_COLOURS[c][1]) for c in used],
-              loc="best", fontsize=8)
-    return fig
+    """Bar chart of the ledger (:func:`tractive.plotting.ledger_figure`)."""
+    return ledger_figure(plt, result, xlabel="energy [kWh]  (supply = losses + auxiliary + friction brakes + "
+                                             "net wheel work + residual)")

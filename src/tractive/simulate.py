@@ -351,7 +351,6 @@ def _pad(x) -> np.ndarray:
 
 def _result(vehicle, cycle, name, t, v, v_cycle, grade_samples, s: _Steps, emf, res, current, soc0, soc_end, limited):
     h = s.h
-    m = vehicle.motor
     aux = np.full(h.shape, vehicle.auxiliary.power_w)
     terminal_v = bat.terminal_voltage_v(emf, current, res)
     p_internal = bat.internal_loss_w(current, res)
