@@ -52,7 +52,7 @@ __all__ = [
     "aerodynamic_drag_force_n", "rolling_resistance_force_n", "grade_force_n", "inertia_force_n",
     "coastdown_force_n", "tractive_force_n", "wheel_power_w", "TractiveEnergy", "tractive_energy_j",
     "interval_tractive_energy_j", "interval_mean_tractive_power_w", "split_energy_j",
-    "IntervalEnergyTerms", "interval_energy_terms_j",
+    "IntervalEnergyTerms", "interval_energy_terms_j", "inertial_mass_kg", "coastdown_to_road_load",
     "RoadLoadParameters",
 ]
 
@@ -373,6 +373,26 @@ def _drag_power_integral(v0, v1, w, h):
         return length / 6.0 * (np.abs(ua) * ua * va + 4.0 * np.abs(um) * um * vm + np.abs(ub) * ub * vb)
 
     return simpson(theta * h, u0, v0, us, vs) + simpson((1.0 - theta) * h, us, vs, u1, v1)
+
+
+def inertial_mass_kg(mass_kg, rotating_mass_factor=1.0, wheel_inertia_kg_m2=0.0, wheel_count=0, wheel_radius_m=1.0):
+    """Mass that resists acceleration, ``f m + n J / r^2`` [kg] (eq. 4 with rotating inertia).
+
+    ``f`` is a rotating-mass factor on the vehicle mass, ``J`` the inertia of one of ``n`` wheels
+    of rolling radius ``r``. Works on scalars and arrays alike.
+    """
+    return rotating_mass_factor * mass_kg + wheel_count * wheel_inertia_kg_m2 / (wheel_radius_m * wheel_radius_m)
+
+
+def coastdown_to_road_load(a_n, b_n_per_m_per_s, c_n_per_m2_per_s2, mass_kg, gravity_m_per_s2, air_density_kg_per_m3):
+    """Map coast-down coefficients ``A + B v + C v^2`` onto rolling and drag terms.
+
+    Returns ``(Cr0, Cr1, drag_area_m2)`` with ``A = Cr0 m g``, ``B = Cr1 m g`` and
+    ``C = rho Cd A / 2``, so that :func:`interval_energy_terms_j` reproduces the coast-down force
+    on the flat. Works on scalars and arrays alike.
+    """
+    weight = mass_kg * gravity_m_per_s2
+    return a_n / weight, b_n_per_m_per_s / weight, 2.0 * c_n_per_m2_per_s2 / air_density_kg_per_m3
 
 
 @dataclasses.dataclass(frozen=True)

@@ -33,6 +33,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .errors import InvalidInputError
+from .roadload import coastdown_to_road_load, inertial_mass_kg
 from .validation import Validated, check_table, from_mapping, integer, quantity, suggest, table
 
 __all__ = [
@@ -83,7 +84,8 @@ class Body(Validated):
     @property
     def inertial_mass_kg(self) -> float:
         """Mass that resists acceleration: ``f m + n J / r^2`` [kg]."""
-        return self.rotating_mass_factor * self.mass_kg + self.wheel_count * self.wheel_inertia_kg_m2 / self.wheel_radius_m**2
+        return inertial_mass_kg(self.mass_kg, self.rotating_mass_factor, self.wheel_inertia_kg_m2, self.wheel_count,
+                                self.wheel_radius_m)
 
 
 @dataclass(frozen=True)
@@ -386,9 +388,9 @@ class Vehicle:
         g = self.ambient.gravity_m_per_s2
         rho = self.ambient.density_kg_per_m3
         if self.road_load is not None:
-            weight = self.body.mass_kg * g
-            return {"cr0": self.road_load.a_n / weight, "cr1": self.road_load.b_n_per_m_per_s / weight,
-                    "drag_area_m2": 2.0 * self.road_load.c_n_per_m2_per_s2 / rho, "air_density_kg_per_m3": rho}
+            rl = self.road_load
+            cr0, cr1, cda = coastdown_to_road_load(rl.a_n, rl.b_n_per_m_per_s, rl.c_n_per_m2_per_s2, self.body.mass_kg, g, rho)
+            return {"cr0": cr0, "cr1": cr1, "drag_area_m2": cda, "air_density_kg_per_m3": rho}
         return {"cr0": self.body.rolling_resistance_coefficient,
                 "cr1": self.body.rolling_resistance_speed_coefficient_s_per_m,
                 "drag_area_m2": self.body.drag_coefficient * self.body.frontal_area_m2, "air_density_kg_per_m3": rho}
