@@ -545,6 +545,12 @@ def pack_variants(base, variations: dict | None = None, n: int | None = None) ->
     return VariantArrays(params=params, tables=np.repeat(table_row, n, axis=0))
 
 
+def validate_variations(base, variations: dict, n: int) -> None:
+    """Check every value of every variation of ``base`` (ranges and cross-field rules)."""
+    fields = _field_arrays(base, variations, n)
+    _apply_fields(base, np.repeat(_row(base)[None, :], n, axis=0), fields)
+
+
 def _field_arrays(base, variations: dict, n: int) -> dict:
     """Validated arrays of every varied field."""
     from .vehicle import _SECTIONS
@@ -564,6 +570,8 @@ def _field_arrays(base, variations: dict, n: int) -> dict:
                 and base.road_load is not None:
             raise InvalidInputError(f"{key} cannot be varied: the base vehicle uses coast-down coefficients")
         meta = next(f.metadata["tractive"] for f in dataclasses.fields(_SECTIONS[section]) if f.name == name)
+        if np.size(values) not in (1, n):
+            raise InvalidInputError(f"variation {key!r} has {np.size(values)} values; every variation needs 1 or {n}")
         try:
             arr = np.broadcast_to(np.asarray(values, dtype=float), (n,)).copy()
         except (TypeError, ValueError):

@@ -165,39 +165,33 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
         "trace_miss": np.concatenate(([False], (v_cycle[1:] - v[1:]) > engine._MISS_TOLERANCE_M_PER_S)),
     })
     _check_finite(ts)
-
-    def total(x):
-        return float(np.sum(x * h))
-
+    # the ledger from the kernel's accumulators, so that a single run and a batch agree to the bit
     s = {c: float(row[i]) for i, c in enumerate(engine.SUMMARY_COLUMNS)}
-    ledger = EnergyLedger((
-        LedgerEntry("battery_chemical_energy_j", total(col["battery_emf_v"] * col["battery_current_a"]), "supply",
-                    "Energy from the battery's chemical store, E I (net)"),
-        LedgerEntry("battery_internal_loss_j", total(col["battery_internal_loss_w"]), "use", "Ohmic loss in the battery, R I^2"),
-        LedgerEntry("aux_energy_j", total(col["aux_power_w"]), "use", "Auxiliary load"),
-        LedgerEntry("converter_loss_j", total(col["converter_loss_w"]), "use", "Converter/inverter loss"),
-        LedgerEntry("motor_loss_j", total(col["motor_loss_w"]), "use", "Motor loss (electrical minus shaft power)"),
-        LedgerEntry("transmission_loss_j", total(col["transmission_loss_w"]), "use", "Transmission loss"),
-        LedgerEntry("friction_brake_energy_j", total(col["friction_brake_power_w"]), "use",
-                    "Braking energy taken by the friction brakes"),
-        LedgerEntry("wheel_energy_positive_j", total(np.maximum(col["wheel_power_w"], 0.0)), "use",
-                    "Wheel energy while driving (tractive)"),
-        LedgerEntry("wheel_energy_negative_j", total(np.minimum(col["wheel_power_w"], 0.0)), "use",
-                    "Wheel energy while braking (negative)"),
-        LedgerEntry("battery_terminal_energy_j", total(col["battery_power_w"]), "info",
-                    "Energy at the battery terminals (net, discharge positive)"),
-        LedgerEntry("aero_energy_j", total(col["aero_power_w"]), "info", "Wheel energy against aerodynamic drag (eq. 1)"),
-        LedgerEntry("rolling_energy_j", total(col["rolling_power_w"]), "info", "Wheel energy against rolling resistance (eq. 2)"),
-        LedgerEntry("grade_energy_j", total(col["grade_power_w"]), "info", "Wheel energy against gradient (eq. 3; net)"),
-        LedgerEntry("inertia_energy_j", total(col["inertia_power_w"]), "info", "Change of kinetic energy (eq. 4; net)"),
+    ledger = EnergyLedger(tuple(
+        LedgerEntry(key, s[key], side, text) for key, side, text in (
+            ("battery_chemical_energy_j", "supply", "Energy from the battery's chemical store, E I (net)"),
+            ("battery_internal_loss_j", "use", "Ohmic loss in the battery, R I^2"),
+            ("aux_energy_j", "use", "Auxiliary load"),
+            ("converter_loss_j", "use", "Converter/inverter loss"),
+            ("motor_loss_j", "use", "Motor loss (electrical minus shaft power)"),
+            ("transmission_loss_j", "use", "Transmission loss"),
+            ("friction_brake_energy_j", "use", "Braking energy taken by the friction brakes"),
+            ("wheel_energy_positive_j", "use", "Wheel energy while driving (tractive)"),
+            ("wheel_energy_negative_j", "use", "Wheel energy while braking (negative)"),
+            ("battery_terminal_energy_j", "info", "Energy at the battery terminals (net, discharge positive)"),
+            ("aero_energy_j", "info", "Wheel energy against aerodynamic drag (eq. 1)"),
+            ("rolling_energy_j", "info", "Wheel energy against rolling resistance (eq. 2)"),
+            ("grade_energy_j", "info", "Wheel energy against gradient (eq. 3; net)"),
+            ("inertia_energy_j", "info", "Change of kinetic energy (eq. 4; net)"),
+        )
     ))
-    distance_m = float(ts["distance_m"].iloc[-1])
+    distance_m = s["distance_m"]
     terminal = ledger["battery_terminal_energy_j"]
     window_at = s["soc_window_left_at_s"]
     summary = {
         "vehicle": vehicle.name,
         "cycle": cycle.name,
-        "distance_m": distance_m,
+        "distance_m": s["distance_m"],
         "cycle_distance_m": float(cycle.distance_m),
         "duration_s": float(t[-1] - t[0]),
         **ledger.as_dict(),

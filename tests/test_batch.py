@@ -1,0 +1,76 @@
+import numpy as np
+import pytest
+
+from tractive.batch import simulate_batch
+from tractive.cycles import load_cycle
+from tractive.engine import PARALLEL_MIN_VARIANTS
+from tractive.errors import InfeasibleDemandError, InvalidInputError
+from tractive.presets import load_vehicle
+from tractive.simulate import simulate
+
+BOLT = load_vehicle("chevrolet_bolt_2017")
+KEYS = ("battery_terminal_energy_j", "battery_chemical_energy_j", "wheel_energy_positive_j", "wheel_energy_negative_j",
+        "friction_brake_energy_j", "regen_energy_j", "soc_end", "distance_m")
+
+
+def test_batch_equals_single_runs():
+    n = PARALLEL_MIN_VARIANTS + 6  # large enough for the parallel kernel
+    rng = np.random.default_rng(7)
+    variations = {
+        "body.mass_kg": rng.uniform(1400, 2400, n),
+        "body.drag_coefficient": rng.uniform(0.22, 0.36, n),
+        "transmission.gear_ratio": rng.uniform(7, 11, n),
+        "motor.efficiency_scale": rng.uniform(0.95, 1.05, n),
+        "auxiliary.power_w": rng.uniform(0, 2000, n),
+        "battery.capacity_ah": rng.uniform(100, 250, n),
+        "regen.max_fraction": rng.uniform(0.5, 1.0, n),
+    }
+    cycles = [load_cycle("udds"), load_cycle("us06")]
+    table = simulate_batch(BOLT, cycles, variations).table
+    assert len(table) == 2 * n
+    for i in (0, 13, n - 1):
+        vehicle = BOLT.replace(**{k: float(v[i]) for k, v in variations.items()})
+        for cycle in cycles:
+            single = simulate(vehicle, cycle, on_limit="continue").summary
+            row = table[(table.variant == i) & (table.cycle == cycle.name)].iloc[0]
+            for key in KEYS:
+                # the same kernel on the same numbers: equal to the last bits
+                assert row[key] == single[key], (i, cycle.name, key)
+            assert row["consumption_wh_per_km"] == pytest.approx(single["consumption_wh_per_km"], rel=1e-12)
+
+
+def test_a_list_of_vehicles_and_full_results():
+    vehicles = [load_vehicle(n) for n in ("chevrolet_bolt_2017", "tesla_model_3_rwd_2022", "mercedes_c_class_paper")]
+    r = simulate_batch(vehicles, load_cycle("wltc_class3b"), series_for=[2])
+    assert list(r.table["variant"]) == [0, 1, 2]
+    full = r.results[(2, "wltc_class3b")]
+    single = simulate(vehicles[2], load_cycle("wltc_class3b"))
+    np.testing.assert_array_equal(full.timeseries["soc"], single.timeseries["soc"])
+    assert (r.table["energy_balance_residual_j"].abs() < 1e-9 * r.table["battery_chemical_energy_j"].abs().max()).all()
+
+
+def test_chunks_do_not_change_the_answer():
+    variations = {"body.mass_kg": np.linspace(1500, 2300, 50)}
+    a = simulate_batch(BOLT, load_cycle("hwfet"), variations, chunk_size=7).table
+    b = simulate_batch(BOLT, load_cycle("hwfet"), variations).table
+    np.testing.assert_array_equal(a["battery_terminal_energy_j"], b["battery_terminal_energy_j"])
+
+
+def test_limits_in_a_batch():
+    weak = {"motor.max_power_w": np.array([30e3, 150e3])}
+    t = simulate_batch(BOLT, load_cycle("us06"), weak).table
+    assert list(t["status"]) == ["trace_miss", "ok"]
+    with pytest.raises(InfeasibleDemandError, match="variant 0 on us06: the vehicle cannot follow"):
+        simulate_batch(BOLT, load_cycle("us06"), weak, on_limit="error")
+
+
+@pytest.mark.parametrize("variations, message", [
+    ({"body.mass_kg": [1500, -1]}, r"body.mass_kg = -1 \(variant 1\) is out of range; allowed: > 0 kg"),
+    ({"body.mas_kg": [1500]}, "cannot be varied in a batch .did you mean 'body.mass_kg'"),
+    ({"body.mass_kg": [1, 2], "auxiliary.power_w": [1, 2, 3]}, "has 2 values; every variation needs 1 or 3"),
+    ({"motor.efficiency_scale": [1.2]}, "lifts the peak efficiency"),
+    ({"body.mass_kg": [np.nan]}, "out of range"),
+])
+def test_bad_variations(variations, message):
+    with pytest.raises(InvalidInputError, match=message):
+        simulate_batch(BOLT, load_cycle("udds"), variations)
