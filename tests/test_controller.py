@@ -122,3 +122,31 @@ def test_gains_too_high_are_refused():
 def test_bad_controller_parameters(kwargs, message):
     with pytest.raises(InvalidInputError, match=message):
         ctl.PIController(**kwargs)
+
+
+def test_compiled_batch_loop_equals_the_reference():
+    from tractive.scenarios import get_scenario
+
+    r = get_scenario("paper").run()
+    ts = r.timeseries
+    t = ts["time_s"].to_numpy()
+    v = ts["motor_voltage_v"].to_numpy()
+    i = ts["motor_current_a"].to_numpy()
+    pc = get_scenario("paper").drivetrain.controller
+    # three variants: the paper's, a reversed run, and other gains
+    kp = np.array([pc.proportional_gain_per_v, pc.proportional_gain_per_v, 0.0])
+    ki = np.array([pc.integral_gain_per_v_s, pc.integral_gain_per_v_s, 0.05])
+    volts = np.stack([v, -v, v])
+    amps = np.stack([i, -i, i])
+    gain, error = ctl.run_pi_loop_batch(t, volts, amps, 200.0, 0.0267, kp, ki, 0.1)
+    for j in range(3):
+        ref = ctl.run_pi_loop(t, volts[j], amps[j], 200.0, 0.0267, ctl.PIController(kp[j], ki[j], 0.1))
+        # the same arithmetic in the same order: equal to rounding
+        np.testing.assert_allclose(gain[j], ref.gain, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(error[j], ref.error_v, rtol=1e-9, atol=1e-9)
+
+
+def test_compiled_batch_loop_refuses_high_gains():
+    t = np.linspace(0, 1, 11)
+    with pytest.raises(InvalidInputError, match="PI gains too high for variant 0"):
+        ctl.run_pi_loop_batch(t, np.full((1, 11), 100.0), np.full((1, 11), 100.0), 200.0, 0.05, 1.0, 0.2)

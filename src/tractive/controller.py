@@ -51,6 +51,7 @@ __all__ = [
     "exact_gain",
     "battery_voltage_error_v",
     "run_pi_loop",
+    "run_pi_loop_batch",
 ]
 
 
@@ -194,3 +195,78 @@ def run_pi_loop(time_s, high_side_voltage_v, high_side_current_a, emf_v, interna
         error[n_] = err
         integ[n_] = x
     return PILoopResult(gain=direction * gain, error_v=error, integrator=integ)
+
+
+# -- the same loop compiled and batched across variants (the batch engine's PI loop) ------------
+
+def _pi_loop_batch_py(t, v, i, e_b, r_b, kp, ki, x0, gain, error):
+    n_var, n = v.shape
+    for j in range(n_var):
+        x = x0[j]
+        d = -1.0 if v[j, 0] < 0.0 else 1.0
+        gain[j, 0] = d * x
+        error[j, 0] = abs(v[j, 0]) / x + x * d * i[j, 0] * r_b[j] - e_b[j]
+        for k in range(1, n):
+            h = t[k] - t[k - 1]
+            g = kp[j] + ki[j] * h
+            d = -1.0 if v[j, k] < 0.0 else 1.0
+            a = 1.0 - g * r_b[j] * d * i[j, k]
+            b = g * e_b[j] - x
+            c = -g * abs(v[j, k])
+            disc = math.sqrt(b * b - 4.0 * a * c)
+            kk = -2.0 * c / (b + disc) if b > 0.0 else (disc - b) / (2.0 * a)
+            err = (kk - x) / g
+            x = x + ki[j] * h * err
+            gain[j, k] = d * kk
+            error[j, k] = err
+
+
+def _compiled_pi_loop():
+    import numba
+
+    return numba.njit(cache=True)(_pi_loop_batch_py)
+
+
+_PI_LOOP_KERNEL = None
+
+
+def run_pi_loop_batch(time_s, high_side_voltage_v, high_side_current_a, emf_v, internal_resistance_ohm,
+                      proportional_gain_per_v, integral_gain_per_v_s, initial_integrator=0.1):
+    """The PI loop of :func:`run_pi_loop` for many variants at once, compiled (numba).
+
+    Same discrete method (backward Euler, the positive root of the step's quadratic) and the same
+    results as :func:`run_pi_loop` to rounding. Voltage and current are ``(n_variants, n_samples)``
+    arrays; EMF, resistance and gains scalars or one value per variant.
+
+    Returns
+    -------
+    (gain, error_v)
+        Arrays of the voltage and current's shape.
+    """
+    global _PI_LOOP_KERNEL
+    t = np.ascontiguousarray(time_s, dtype=float)
+    v = np.ascontiguousarray(np.atleast_2d(high_side_voltage_v), dtype=float)
+    i = np.ascontiguousarray(np.atleast_2d(high_side_current_a), dtype=float)
+    if v.shape != i.shape or v.shape[1] != t.size:
+        raise InvalidInputError(f"voltage {v.shape}, current {i.shape} and time ({t.size},) do not match")
+    n_var = v.shape[0]
+
+    def per_variant(name, x):
+        arr = np.broadcast_to(np.asarray(x, dtype=float), (n_var,)).copy()
+        if not np.all(np.isfinite(arr)):
+            raise InvalidInputError(f"{name} must be finite")
+        return arr
+
+    e_b, r_b = per_variant("emf_v", emf_v), per_variant("internal_resistance_ohm", internal_resistance_ohm)
+    kp, ki = per_variant("proportional_gain_per_v", proportional_gain_per_v), per_variant("integral_gain_per_v_s", integral_gain_per_v_s)
+    x0 = per_variant("initial_integrator", initial_integrator)
+    g_max = (kp + ki * np.max(np.diff(t))) * r_b * np.max(np.abs(i), axis=1)
+    if np.any(g_max >= 1.0):
+        j = int(np.argmax(g_max >= 1.0))
+        raise InvalidInputError(f"PI gains too high for variant {j}: (Kp + h Ki) R_B I_H reaches {g_max[j]:.3g}; allowed: < 1")
+    if _PI_LOOP_KERNEL is None:
+        _PI_LOOP_KERNEL = _compiled_pi_loop()
+    gain = np.empty_like(v)
+    error = np.empty_like(v)
+    _PI_LOOP_KERNEL(t, v, i, e_b, r_b, kp, ki, x0, gain, error)
+    return gain, error

@@ -23,6 +23,7 @@ tables (motor maps, OCV and resistance against SOC) into padded arrays with thei
 from __future__ import annotations
 
 import math
+import types
 from dataclasses import dataclass
 
 import numba
@@ -85,7 +86,7 @@ _MISS_TOLERANCE_M_PER_S = 1e-6
 
 # -- scalar physics (the kernel's form of the component functions) ----------------------------------
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _interp(x, tab, j, ox, oy, n):
     """np.interp on n points of row j of ``tab`` (x at offset ox, y at oy): held beyond the ends."""
     if x <= tab[j, ox]:
@@ -103,7 +104,7 @@ def _interp(x, tab, j, ox, oy, n):
     return tab[j, oy + lo] + (x - x0) / (x1 - x0) * (tab[j, oy + hi] - tab[j, oy + lo])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _segment(x, tab, j, ox, n):
     """Index i of the grid cell [x_i, x_i+1] holding x (x already clipped to the grid)."""
     lo, hi = 0, n - 1
@@ -116,7 +117,7 @@ def _segment(x, tab, j, ox, n):
     return lo
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _bilinear(w, tq, p, tab, j):
     """tractive.motor.efficiency_by_speed_torque for one point of variant j."""
     ow, nw, ot, nt, oe = int(p[j, ST_W]), int(p[j, ST_NW]), int(p[j, ST_T]), int(p[j, ST_NT]), int(p[j, ST_E])
@@ -133,7 +134,7 @@ def _bilinear(w, tq, p, tab, j):
     return (1 - fw) * (1 - ft) * e00 + fw * (1 - ft) * e10 + (1 - fw) * ft * e01 + fw * ft * e11
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _abs_speed_integral(v0, v1, h):
     """Exact integral of |v| dt for v linear over h (tractive.roadload._abs_speed_integral)."""
     if v0 * v1 < 0:
@@ -141,13 +142,13 @@ def _abs_speed_integral(v0, v1, h):
     return 0.5 * h * (abs(v0) + abs(v1))
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _simpson(length, ua, va, ub, vb):
     um, vm = 0.5 * (ua + ub), 0.5 * (va + vb)
     return length / 6.0 * (abs(ua) * ua * va + 4.0 * abs(um) * um * vm + abs(ub) * ub * vb)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _drag_power_integral(v0, v1, w, h):
     """Exact integral of |v+w|(v+w) v dt (tractive.roadload._drag_power_integral)."""
     u0, u1 = v0 + w, v1 + w
@@ -158,7 +159,7 @@ def _drag_power_integral(v0, v1, w, h):
     return _simpson(h, u0, v0, u1, v1)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _motor_electrical(p, tab, j, w, tq, p_shaft):
     """tractive.motor.electrical_power_w for one operating point of variant j."""
     mtype = p[j, MTYPE]
@@ -178,7 +179,7 @@ def _motor_electrical(p, tab, j, w, tq, p_shaft):
     return p_shaft * eta
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _dc_side(p, tab, j, w_m, p_shaft):
     """(torque, motor electrical power, converter battery-side power) for a shaft power."""
     tq = p_shaft / w_m if w_m > 0.0 else 0.0
@@ -188,7 +189,7 @@ def _dc_side(p, tab, j, w_m, p_shaft):
     return tq, p_elec, p_dc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, out):
     """One step of the chain for variant j: fills ``out`` and returns True when within every limit."""
     # road load over the step (speed linear from v0 to v1)
@@ -399,8 +400,15 @@ def _kernel_py(p, tab, t, v_cycle, sin_a, cos_a, continue_on_limit, stop_at_soc,
 # The same kernel compiled twice: serial for small batches (a parallel region costs a thread
 # hand-off, and on a busy machine its barrier can wait a whole scheduler slice for the other
 # thread), parallel over variants for large ones.
-_kernel_serial = numba.njit(cache=True)(_kernel_py)
-_kernel_parallel = numba.njit(cache=True, parallel=True)(_kernel_py)
+def _named(func, name: str):
+    """A copy of ``func`` under another name, so that numba caches each compiled form apart."""
+    copy = types.FunctionType(func.__code__, func.__globals__, name, func.__defaults__, func.__closure__)
+    copy.__qualname__ = name
+    return copy
+
+
+_kernel_serial = numba.njit(cache=True, error_model="numpy")(_named(_kernel_py, "_kernel_serial"))
+_kernel_parallel = numba.njit(cache=True, parallel=True, error_model="numpy")(_named(_kernel_py, "_kernel_parallel"))
 #: Batches of at least this many variants run on all cores.
 PARALLEL_MIN_VARIANTS = 64
 
