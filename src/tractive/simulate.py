@@ -142,6 +142,7 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
     def pad(x, first=0.0):
         return np.concatenate(([first], x))
 
+    _check_finite(per_step, t)
     v = pad(col["speed_m_per_s"], v_cycle[0])
     p_shaft = col["motor_shaft_power_w"]
     mode = np.where(p_shaft > 0.0, "motoring", np.where(p_shaft < 0.0, "regenerating", "idle"))
@@ -161,10 +162,9 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
         "battery_emf_v": pad(col["battery_emf_v"], emf0),
         "battery_internal_loss_w": pad(col["battery_internal_loss_w"]),
         "soc": pad(col["soc"], soc0),
-        "mode": np.concatenate((["idle"], mode)),
+        "mode": pd.Categorical(np.concatenate((["idle"], mode)), categories=["motoring", "regenerating", "idle"]),
         "trace_miss": np.concatenate(([False], (v_cycle[1:] - v[1:]) > engine._MISS_TOLERANCE_M_PER_S)),
     })
-    _check_finite(ts)
     # the ledger from the kernel's accumulators, so that a single run and a batch agree to the bit
     s = {c: float(row[i]) for i, c in enumerate(engine.SUMMARY_COLUMNS)}
     ledger = EnergyLedger(tuple(
@@ -218,14 +218,12 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
                             parameters={"vehicle": vehicle.to_dict(), "cycle": cycle.name})
 
 
-def _check_finite(ts: pd.DataFrame) -> None:
-    for col in ts.columns:
-        if ts[col].dtype.kind == "f":
-            values = ts[col].to_numpy()
-            bad = ~np.isfinite(values)
-            if bad.any():
-                k = int(np.argmax(bad))
-                raise InfeasibleDemandError(
-                    f"{col} is not finite at t = {ts['time_s'].iloc[k]:g} s (step {k}); the demand is beyond what "
-                    "the model can represent there"
-                )
+def _check_finite(per_step: np.ndarray, t: np.ndarray) -> None:
+    """Refuse a run with a non-finite value, naming the quantity and the time."""
+    bad = ~np.isfinite(per_step)
+    if bad.any():
+        k, c = (int(x) for x in np.argwhere(bad)[0])
+        raise InfeasibleDemandError(
+            f"{engine.SERIES_COLUMNS[c]} is not finite at t = {t[k + 1]:g} s (step {k + 1}); the demand is beyond "
+            "what the model can represent there"
+        )
