@@ -1,5 +1,6 @@
 import json
 import subprocess
+from pathlib import Path
 import sys
 
 import pandas as pd
@@ -199,3 +200,35 @@ def test_vehicles_list(capsys):
     assert main(["vehicles", "--json"]) == 0
     names = [v["name"] for v in json.loads(capsys.readouterr().out)]
     assert "mercedes_c_class_paper" in names and len(names) >= 20
+
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "paper_scenario.toml"
+
+
+def test_scenario_file_reproduces_the_paper(capsys):
+    assert main(["scenario", str(EXAMPLE), "--json"]) == 0
+    from_file = json.loads(capsys.readouterr().out)
+    assert main(["paper", "--json"]) == 0
+    built_in = json.loads(capsys.readouterr().out)
+    # the file rounds R_B and the capacity to 4 digits; the energies agree to that
+    for key in ("motor_shaft_energy_motoring_j", "motor_shaft_energy_regen_j", "converter_gain_mean"):
+        assert from_file[key] == pytest.approx(built_in[key], rel=1e-4)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("time_s = [0, 20, 50, 85, 100]", "time_s = [0, 50, 20, 85, 100]"), "unsorted breakpoint at index 2"),
+    (("time_s = [0, 20, 50, 85, 100]", "time_s = [0, 20, 20, 85, 100]"), "duplicate breakpoint at index 2"),
+    (("speed_rpm = [0, 2000, 5000, 1000, 2000]", "speed_rpm = [0, nan, 5000, 1000, 2000]"), "non-finite value"),
+    (("internal_resistance_ohm = 0.02669", "internal_resistance_ohm = -0.02669"), "internal_resistance_ohm = -0.02669 ohm is out of range"),
+    (("mass_kg = 1625.0", "mass_kg = -1625.0"), "mass_kg = -1625 kg is out of range"),
+    (("emf_v = 200.0", "emf_vv = 200.0"), "unknown key 'battery.emf_vv' (did you mean 'emf_v'?)"),
+    (("emf_v = 200.0", "emf_v = 20.0"), "exceeds what the battery can deliver"),
+])
+def test_bad_scenario_files(tmp_path, capsys, edit, message):
+    text = EXAMPLE.read_text().replace(*edit)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    code = main(["scenario", str(bad)])
+    err = capsys.readouterr().err
+    assert code == (3 if "deliver" in message else 2)
+    assert message in err and "Traceback" not in err and err.count("\n") == 1

@@ -97,7 +97,7 @@ def _run_and_write(name: str, out: str | None, time_step: float, gain: str, forc
 _common = [
     click.option("--out", "out", type=click.Path(file_okay=False), default=None,
                  help="Folder for summary.json, timeseries.csv, ledger.csv and the figures."),
-    click.option("--time-step", type=float, default=0.01, show_default=True, help="Sampling step [s]."),
+    click.option("--time-step", type=float, default=None, help="Sampling step [s] (default: the scenario's, 0.01)."),
     click.option("--gain", type=click.Choice(["pi", "exact"]), default="pi", show_default=True,
                  help="Converter gain from the PI loop (as the paper) or from its closed form."),
     click.option("--force", is_flag=True, help="Replace files already in the output folder."),
@@ -123,7 +123,8 @@ def paper_cmd(out, time_step, gain, force, no_figures, as_json):
 @click.argument("name")
 @_with_common
 def scenario_cmd(name, out, time_step, gain, force, no_figures, as_json):
-    """Run a built-in scenario by NAME (see `tractive scenarios`)."""
+    """Run a built-in scenario by NAME (see `tractive scenarios`), or a scenario TOML file
+    (speed and torque tables, motor, battery and controller; see docs/paper.md)."""
     _run_and_write(name, out, time_step, gain, force, not no_figures, as_json)
 
 

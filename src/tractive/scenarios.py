@@ -35,6 +35,8 @@ __all__ = [
     "get_scenario",
     "run_scenario",
     "run_paper",
+    "read_scenario_toml",
+    "scenario_from_dict",
 ]
 
 #: Road-load parameters of the Mercedes-Benz C-Class saloon (paper Table 3, typos fixed as in
@@ -156,13 +158,94 @@ _SCENARIOS = {
 }
 
 
+_SCENARIO_KEYS = ("name", "description", "time_step_s", "speed_table", "torque_table", "motor", "battery",
+                  "controller", "vehicle")
+
+
+def _table_from(data, section: str, value_key: str, name: str, unit: str) -> BreakpointTable:
+    table = data.get(section)
+    if not isinstance(table, dict):
+        raise InvalidInputError(f"scenario needs a [{section}] table with time_s and {value_key}")
+    unknown = [k for k in table if k not in ("time_s", value_key)]
+    if unknown:
+        raise InvalidInputError(f"unknown key '{section}.{unknown[0]}'{suggest(unknown[0], ('time_s', value_key))}; "
+                                f"valid keys: time_s, {value_key}")
+    for key in ("time_s", value_key):
+        if key not in table:
+            raise InvalidInputError(f"[{section}] needs {key}")
+    return BreakpointTable(name, unit, table["time_s"], table[value_key])
+
+
+def scenario_from_dict(data: dict, *, where: str = "scenario") -> Scenario:
+    """A :class:`Scenario` from a mapping (a parsed scenario TOML file).
+
+    Keys: ``name``, optional ``description`` and ``time_step_s``; ``[speed_table]`` (``time_s``,
+    ``speed_rpm``), ``[torque_table]`` (``time_s``, ``torque_n_m``), ``[motor]``, ``[battery]``,
+    ``[controller]`` with the fields of :class:`~tractive.motor.PMDCMotor`,
+    :class:`~tractive.battery.Battery` and :class:`~tractive.controller.PIController`, and an
+    optional ``[vehicle]`` with the fields of :class:`~tractive.roadload.RoadLoadParameters`.
+    """
+    from .validation import check_scalar, from_mapping
+
+    if not isinstance(data, dict):
+        raise InvalidInputError(f"{where} must be a table")
+    for key in data:
+        if key not in _SCENARIO_KEYS:
+            raise InvalidInputError(f"unknown key '{key}' in {where}{suggest(key, _SCENARIO_KEYS)}; "
+                                    f"valid keys: {', '.join(_SCENARIO_KEYS)}")
+    for key in ("motor", "battery", "controller"):
+        if key not in data:
+            raise InvalidInputError(f"{where} has no [{key}] table; it is required")
+    drivetrain = Drivetrain(
+        motor=from_mapping(PMDCMotor, data["motor"], where="motor"),
+        battery=from_mapping(Battery, data["battery"], where="battery"),
+        controller=from_mapping(PIController, data["controller"], where="controller"),
+    )
+    vehicle = from_mapping(RoadLoadParameters, data["vehicle"], where="vehicle") if "vehicle" in data else None
+    name = data.get("name", "scenario")
+    if not isinstance(name, str) or not name:
+        raise InvalidInputError("scenario name must be a non-empty string")
+    step = check_scalar("time_step_s", data.get("time_step_s", 0.01), "s", gt=0.0)
+    return Scenario(
+        name=name,
+        description=str(data.get("description", "")),
+        speed_table_rpm=_table_from(data, "speed_table", "speed_rpm", "motor speed", "rpm"),
+        torque_table_n_m=_table_from(data, "torque_table", "torque_n_m", "motor torque", "N m"),
+        drivetrain=drivetrain,
+        vehicle=vehicle,
+        time_step_s=step,
+    )
+
+
+def read_scenario_toml(path) -> Scenario:
+    """Read a scenario file (see :func:`scenario_from_dict`); errors name the file and the key."""
+    import tomllib
+    from pathlib import Path
+
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InvalidInputError(f"scenario file {p} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"cannot read scenario file {p}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidInputError(f"{p} is not valid TOML: {exc}") from None
+    try:
+        return scenario_from_dict(data, where=str(p))
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{p}: {exc}") from None
+
+
 def list_scenarios() -> list[str]:
     """Names of the built-in scenarios."""
     return list(_SCENARIOS)
 
 
 def get_scenario(name: str) -> Scenario:
-    """The built-in scenario called ``name``; an unknown name raises with the valid ones."""
+    """The built-in scenario called ``name`` (or a scenario TOML file); an unknown name raises."""
+    if isinstance(name, str) and name.lower().endswith(".toml"):
+        return read_scenario_toml(name)
     try:
         return _SCENARIOS[name]
     except KeyError:
@@ -171,9 +254,9 @@ def get_scenario(name: str) -> Scenario:
         ) from None
 
 
-def run_scenario(name: str, **options) -> DrivetrainResult:
-    """Run a built-in scenario by name (options as in :meth:`Scenario.run`)."""
-    return get_scenario(name).run(**options)
+def run_scenario(name: str, *, time_step_s: float | None = None, **options) -> DrivetrainResult:
+    """Run a built-in scenario by name, or a scenario file (options as in :meth:`Scenario.run`)."""
+    return get_scenario(name).run(time_step_s=time_step_s, **options)
 
 
 def run_paper(*, time_step_s: float = 0.01, gain: str = "pi") -> DrivetrainResult:
