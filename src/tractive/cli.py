@@ -266,6 +266,18 @@ def vehicles_cmd(as_json):
         click.echo(f"{r['name']:<40} {r.get('title', '')}")
 
 
+@cli.command("validate")
+@click.option("--out", type=click.Path(file_okay=False), default=None,
+              help="Folder for validation.csv/.json/.png and consumption.csv.")
+@click.option("--force", is_flag=True, help="Replace files already in the output folder.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON on stdout.")
+def validate_cmd(out, force, as_json):
+    """Run every preset against the reference figures the package ships (EPA 2022 test car list)."""
+    from .validate import validate_cli
+
+    validate_cli(out, force, as_json)
+
+
 @cli.command("vehicle-schema")
 def vehicle_schema_cmd():
     """Print the JSON Schema of the vehicle file (every key, unit and range)."""

@@ -1,0 +1,254 @@
+#!/usr/bin/env python
+"""Build tractive's validation reference data from the project's reference data.
+
+Run once at development time, from anywhere::
+
+    .venv/bin/python scripts/build_reference.py            # write src/tractive/data/reference
+    .venv/bin/python scripts/build_reference.py --check    # only compare; exit 1 if anything differs
+
+It reads ``../shared/data/vehicles/epa_2022_test_car_list_electric.csv`` (relative to the
+repository root; ``--shared`` to change) and writes into ``src/tractive/data/reference/``:
+
+- ``epa_2022_test_car_list_bev.csv``: the source file, byte for byte (every battery-electric row of
+  the US EPA 2022 Test Car List; public domain);
+- ``preset_references.csv``: which presets are compared with which EPA rows, and why (the curated
+  table ``PRESET_REFERENCES`` below; every entry is checked to select rows that carry a
+  charge-depleting UDDS and highway result);
+- ``README.md``: origin, column meanings and the cautions that apply to the figures.
+
+The package never reads the shared data itself (``tractive.validate`` reads only these files). The
+output is deterministic: the same input gives byte-identical files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_SHARED = REPO.parent / "shared" / "data"
+DEFAULT_OUT = REPO / "src" / "tractive" / "data" / "reference"
+
+EPA_SOURCE = "vehicles/epa_2022_test_car_list_electric.csv"
+EPA_FILE = "epa_2022_test_car_list_bev.csv"
+REFERENCES_FILE = "preset_references.csv"
+README_FILE = "README.md"
+
+#: EPA test procedures used for validation -> tractive's built-in cycle.
+PROCEDURE_CYCLES = {"Charge Depleting UDDS": "udds", "Charge Depleting Highway": "hwfet"}
+
+REFERENCE_COLUMNS = ("preset", "epa_make", "epa_model", "epa_test_vehicle_id", "match", "flag", "match_note")
+
+#: Curated: preset -> the EPA rows that describe plausibly the same car. ``match`` is one of
+#: ``same`` (same car and model year), ``other_model_year`` (same car, another model year),
+#: ``variant`` (same body and drive layout, the exact version uncertain) or
+#: ``other_model_year_other_pack`` (same nameplate, another generation and battery). ``flag`` is
+#: ``reference_suspect`` where the EPA figures themselves look inconsistent; such points are shown
+#: but reported separately in the error statistics.
+PRESET_REFERENCES = [
+    dict(preset="tesla_model_3_rwd_2022", epa_make="Tesla", epa_model="Model 3 RWD",
+         epa_test_vehicle_id="3R022-043763", match="same", flag="",
+         match_note="Same car and model year: 2022 Model 3 RWD, one test vehicle."),
+    dict(preset="tesla_model_y_rwd_2022", epa_make="Tesla", epa_model="Model Y Standard Range RWD",
+         epa_test_vehicle_id="YR121-033006", match="variant", flag="",
+         match_note="The only rear-wheel-drive Model Y in the 2022 list (Standard Range RWD). The FASTSim row "
+                    "(62 kWh; 1909 kg) does not say which RWD version it describes: same body and drive layout; "
+                    "pack and mass may differ."),
+    dict(preset="volvo_xc40_recharge_twin_2022", epa_make="Volvo", epa_model="XC40 Recharge twin",
+         epa_test_vehicle_id="202202", match="same", flag="",
+         match_note="Same car and model year: 2022 XC40 Recharge twin (AWD, two motors)."),
+    dict(preset="volvo_c40_recharge_2023", epa_make="Volvo", epa_model="C40 Recharge twin",
+         epa_test_vehicle_id="202205", match="other_model_year", flag="",
+         match_note="2022 C40 Recharge twin; the preset is the 2023 model year of the same twin-motor car "
+                    "(FASTSim row: 300 kW, 78 kWh)."),
+    dict(preset="polestar_2_long_range_dual_motor_2023", epa_make="Polestar2 Dual Motor",
+         epa_model="Polestar2 Dual Motor", epa_test_vehicle_id="202201", match="other_model_year", flag="",
+         match_note="2022 Polestar 2 Dual Motor (the list has the model name in its make column); the preset is "
+                    "the 2023 Long range Dual motor (78 kWh)."),
+    dict(preset="mini_cooper_se_hardtop_2_door_2022", epa_make="BMW", epa_model="MINI COOPER SE HARDTOP 2 DOOR",
+         epa_test_vehicle_id="2N13701", match="same", flag="",
+         match_note="Same car and model year: 2022 MINI Cooper SE Hardtop 2 Door."),
+    dict(preset="chevrolet_bolt_2017", epa_make="CHEVROLET", epa_model="BOLT EV",
+         epa_test_vehicle_id="1NFV5831", match="other_model_year", flag="reference_suspect",
+         match_note="2022 Bolt EV: a later model year of the same car (refreshed body and interior, 150 kW drive "
+                    "unit; 65 kWh against the row's 60 kWh). Flagged: its results (UDDS 129.0 and 132.0; highway "
+                    "109.0 twice) are 26-30 % below those of its sibling BOLT EUV in the same list (UDDS "
+                    "172.9-183.5; highway 148.2-149.8) and close to the 2022 Bolt EV label values (131 city, 109 "
+                    "highway MPGe): they look label-adjusted rather than raw."),
+    dict(preset="nissan_leaf_24kwh_2016", epa_make="NISSAN", epa_model="LEAF",
+         epa_test_vehicle_id="KWB115", match="other_model_year_other_pack", flag="",
+         match_note="2022 LEAF, test vehicle KWB115 (ETW 3875 lb: by its weight class the 40 kWh LEAF; the 62 kWh "
+                    "LEAF PLUS is KWC511 at 4250 lb and is not used). Same nameplate, not the same car: second "
+                    "generation (2018-) body, 110 kW motor, 40 kWh pack against the preset's 2016 car, 80 kW, "
+                    "24 kWh."),
+    dict(preset="nissan_leaf_30kwh_2016", epa_make="NISSAN", epa_model="LEAF",
+         epa_test_vehicle_id="KWB115", match="other_model_year_other_pack", flag="",
+         match_note="2022 LEAF, test vehicle KWB115 (the 40 kWh LEAF, see nissan_leaf_24kwh_2016). Same nameplate, "
+                    "not the same car: second-generation body, 110 kW motor, 40 kWh pack against the preset's 2016 "
+                    "car, 80 kW, 30 kWh."),
+    dict(preset="nissan_leaf_2013_measured_cells", epa_make="NISSAN", epa_model="LEAF",
+         epa_test_vehicle_id="KWB115", match="other_model_year_other_pack", flag="",
+         match_note="2022 LEAF, test vehicle KWB115 (the 40 kWh LEAF). The preset is the 2016 Leaf 24 kWh row with "
+                    "a pack of measured 2013 cells: a different generation and pack."),
+]
+
+#: Presets considered and left without a reference, and why (repeated in the README).
+UNMATCHED = {
+    "bmw_ix_xdrive40_2021": "the list has only the iX xDrive50 (111.5 kWh, more power, heavier): not the same car",
+    "ford_f150_lightning_4wd_2022": "not in the list",
+    "tesla_model_s60_2wd_2016": "the 2022 list has only all-wheel-drive Model S versions",
+    "chevrolet_spark_ev_2016": "out of production by 2022",
+    "mitsubishi_i_miev_2016": "out of production by 2022",
+    "byd_atto_3_2023": "not sold in the US in 2022",
+    "byd_dolphin_active_2024": "not sold in the US in 2022",
+    "cupra_born_2021": "not sold in the US",
+    "renault_megane_e_tech_2022": "not sold in the US",
+    "renault_zoe_ze50_r135_2022": "not sold in the US",
+    "vinfast_vf_e34_2024": "not sold in the US in 2022",
+    "mercedes_c_class_paper": "the paper's illustrative vehicle, not a production battery-electric car",
+}
+
+
+def _epa_rows(data: bytes) -> list[dict]:
+    return list(csv.DictReader(io.StringIO(data.decode("utf-8"))))
+
+
+def _check_references(rows: list[dict]) -> None:
+    for ref in PRESET_REFERENCES:
+        sel = [r for r in rows if r["make"] == ref["epa_make"] and r["model"] == ref["epa_model"]
+               and (not ref["epa_test_vehicle_id"] or r["test_vehicle_id"] == ref["epa_test_vehicle_id"])]
+        if not sel:
+            raise SystemExit(f"{ref['preset']}: no EPA row for {ref['epa_make']} / {ref['epa_model']} / "
+                             f"{ref['epa_test_vehicle_id']}")
+        for procedure in PROCEDURE_CYCLES:
+            if not any(r["test_procedure"] == procedure and r["rnd_adj_fe_raw"] for r in sel):
+                raise SystemExit(f"{ref['preset']}: the selected EPA rows have no {procedure!r} result")
+        if ref["match"] not in ("same", "other_model_year", "variant", "other_model_year_other_pack"):
+            raise SystemExit(f"{ref['preset']}: unknown match {ref['match']!r}")
+        if ref["flag"] not in ("", "reference_suspect"):
+            raise SystemExit(f"{ref['preset']}: unknown flag {ref['flag']!r}")
+
+
+def _references_csv() -> bytes:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=REFERENCE_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for ref in PRESET_REFERENCES:
+        writer.writerow(ref)
+    return buf.getvalue().encode("utf-8")
+
+
+def _readme(rows: list[dict]) -> bytes:
+    n_cd = sum(1 for r in rows if r["test_procedure"] in PROCEDURE_CYCLES and r["rnd_adj_fe_raw"])
+    lines = [
+        "# Validation reference data",
+        "",
+        "Reference figures that `tractive.validate` (command `tractive validate`) compares the presets with.",
+        "Written by `scripts/build_reference.py` from the project's reference data; do not edit by hand,",
+        "change the script and run it again (`--check` verifies that the files are up to date). See",
+        "`docs/validation.md` for the method and the results.",
+        "",
+        f"## `{EPA_FILE}`",
+        "",
+        f"Every battery-electric row ({len(rows)} rows) of the US EPA Test Car List for model year 2022",
+        "(\"Data on Cars Used for Testing Fuel Economy\", https://www.epa.gov/compliance-and-fuel-economy-data/",
+        "data-cars-used-testing-fuel-economy), as extracted for the project. A work of the US Government: public",
+        "domain in the United States. Copied unchanged, byte for byte.",
+        "",
+        "Columns: model year, make, model, test vehicle id, vehicle type, drive, rated hp, test number, test",
+        "procedure and category; `etw_lb` equivalent test weight; `target_A_lbf`, `target_B_lbf_per_mph`,",
+        "`target_C_lbf_per_mph2` the road-load (coast-down) target coefficients, `set_*` the dynamometer set",
+        "coefficients (target minus the vehicle's own driveline losses on the dynamometer: not a road load);",
+        "`rnd_adj_fe_raw` the published test result, `fe_unit_as_published` its unit as published (always",
+        "\"MPG\"); `etw_kg`, `target_A_N`, `target_B_N_per_mps`, `target_C_N_per_mps2` SI conversions made for",
+        "the project; `fe_magnitude_class_heuristic` the project's guess of what the result is.",
+        "",
+        "**Caution** (from the project's data notes): EPA labels every result \"MPG\". Values of about 80-190",
+        "behave like MPGe (miles per 33.705 kWh) and values of about 15-40 like kWh/100 mi. Whether a value is",
+        "wall (AC, from the charger) or battery (DC) energy, raw or adjusted, is not stated in the file: treat",
+        "the figures as indicative, not as ground truth. `tractive.validate` treats the MPGe-like results of the",
+        "charge-depleting tests as raw (unadjusted) wall-to-wheels (AC) energy, as the EPA's procedure for",
+        "battery-electric vehicles measures them (recharge energy from the wall divided by the distance",
+        "driven); `docs/validation.md` gives the conversion and its caveats. Known oddities: the BOLT EV rows",
+        "look label-adjusted (see `preset_references.csv`); one EQS 450+ highway result (38.1) sits in the",
+        "kWh/100 mi range although its UDDS result (138.0) is MPGe-like.",
+        "",
+        f"{n_cd} rows carry a charge-depleting UDDS or highway result; they are the ones used "
+        f"({', '.join(f'{p!r} -> `{c}`' for p, c in PROCEDURE_CYCLES.items())}).",
+        "",
+        f"## `{REFERENCES_FILE}`",
+        "",
+        "Which preset is compared with which EPA rows (`epa_make`, `epa_model` and `epa_test_vehicle_id` must",
+        "all match), chosen only where the car is plausibly the same. `match`: `same` (same car and model",
+        "year), `other_model_year` (same car, another model year), `variant` (same body and drive layout, the",
+        "exact version uncertain), `other_model_year_other_pack` (same nameplate, another generation and",
+        "battery). `flag`: `reference_suspect` where the EPA figures themselves look inconsistent; such points",
+        "are shown, and the error statistics are given with and without them. `match_note` says why.",
+        "",
+        "| preset | EPA make / model / test vehicle | match | flag |",
+        "|---|---|---|---|",
+    ]
+    for ref in PRESET_REFERENCES:
+        lines.append(f"| `{ref['preset']}` | {ref['epa_make']} / {ref['epa_model']} / {ref['epa_test_vehicle_id']} "
+                     f"| {ref['match']} | {ref['flag'] or '-'} |")
+    lines += [
+        "",
+        "Presets without a reference, and why:",
+        "",
+    ]
+    for preset, why in sorted(UNMATCHED.items()):
+        lines.append(f"- `{preset}`: {why}.")
+    lines += [
+        "",
+        "No source shipped with the project gives WLTP figures for these vehicles, so the WLTC class 3b",
+        "consumption of every preset is reported without a reference.",
+        "",
+    ]
+    return "\n".join(lines).encode("utf-8")
+
+
+def build(shared: Path) -> dict[str, bytes]:
+    src = shared / EPA_SOURCE
+    try:
+        data = src.read_bytes()
+    except OSError as exc:
+        raise SystemExit(f"cannot read {src}: {exc}") from None
+    rows = _epa_rows(data)
+    _check_references(rows)
+    from tractive.presets import list_presets
+
+    known = set(list_presets())
+    for name in [r["preset"] for r in PRESET_REFERENCES] + list(UNMATCHED):
+        if name not in known:
+            raise SystemExit(f"{name} is not a preset")
+    missing = known - {r["preset"] for r in PRESET_REFERENCES} - set(UNMATCHED)
+    if missing:
+        raise SystemExit(f"presets neither matched nor explained: {', '.join(sorted(missing))}")
+    return {EPA_FILE: data, REFERENCES_FILE: _references_csv(), README_FILE: _readme(rows)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--shared", type=Path, default=DEFAULT_SHARED, help="reference data directory (default: %(default)s)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output directory (default: %(default)s)")
+    parser.add_argument("--check", action="store_true", help="compare with the files on disk; write nothing")
+    args = parser.parse_args(argv)
+    files = build(args.shared)
+    differ = [name for name, data in sorted(files.items())
+              if not (args.out / name).is_file() or (args.out / name).read_bytes() != data]
+    if args.check:
+        for name in differ:
+            print(f"differs: {name}")
+        return 1 if differ else 0
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name in differ:
+        (args.out / name).write_bytes(files[name])
+    print(f"{len(files)} files; {len(differ)} written, in {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
