@@ -87,26 +87,8 @@ _MISS_TOLERANCE_M_PER_S = 1e-6
 # -- scalar physics (the kernel's form of the component functions) ----------------------------------
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _interp(x, tab, j, ox, oy, n):
-    """np.interp on n points of row j of ``tab`` (x at offset ox, y at oy): held beyond the ends."""
-    if x <= tab[j, ox]:
-        return tab[j, oy]
-    if x >= tab[j, ox + n - 1]:
-        return tab[j, oy + n - 1]
-    lo, hi = 0, n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if tab[j, ox + mid] <= x:
-            lo = mid
-        else:
-            hi = mid
-    x0, x1 = tab[j, ox + lo], tab[j, ox + hi]
-    return tab[j, oy + lo] + (x - x0) / (x1 - x0) * (tab[j, oy + hi] - tab[j, oy + lo])
-
-
-@numba.njit(cache=True, inline="always", error_model="numpy")
 def _segment(x, tab, j, ox, n):
-    """Index i of the grid cell [x_i, x_i+1] holding x (x already clipped to the grid)."""
+    """Index i of the grid cell [x_i, x_i+1] of the n-point grid at offset ox that holds x."""
     lo, hi = 0, n - 1
     while hi - lo > 1:
         mid = (lo + hi) // 2
@@ -115,6 +97,18 @@ def _segment(x, tab, j, ox, n):
         else:
             hi = mid
     return lo
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _interp(x, tab, j, ox, oy, n):
+    """np.interp on n points of row j of ``tab`` (x at offset ox, y at oy): held beyond the ends."""
+    if x <= tab[j, ox]:
+        return tab[j, oy]
+    if x >= tab[j, ox + n - 1]:
+        return tab[j, oy + n - 1]
+    lo = _segment(x, tab, j, ox, n)
+    x0, x1 = tab[j, ox + lo], tab[j, ox + lo + 1]
+    return tab[j, oy + lo] + (x - x0) / (x1 - x0) * (tab[j, oy + lo + 1] - tab[j, oy + lo])
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
