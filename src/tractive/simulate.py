@@ -138,33 +138,39 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
     v_cycle = np.asarray(cycle.speed_m_per_s, dtype=float)[:n]
     col = {c: per_step[:, i] for i, c in enumerate(engine.SERIES_COLUMNS)}
     emf0 = float(vehicle.battery.emf_at(soc0))
-
-    def pad(x, first=0.0):
-        return np.concatenate(([first], x))
-
     _check_finite(per_step, t)
-    v = pad(col["speed_m_per_s"], v_cycle[0])
+
+    # one float block, filled column by column (no per-column copies: a day at 10 Hz stays small)
+    step_columns = ("wheel_power_w", "aero_power_w", "rolling_power_w", "grade_power_w", "inertia_power_w",
+                    "friction_brake_power_w", "transmission_loss_w", "motor_speed_rad_per_s", "motor_torque_n_m",
+                    "motor_shaft_power_w", "motor_electrical_power_w", "motor_loss_w", "converter_loss_w",
+                    "aux_power_w", "battery_power_w", "battery_current_a", "battery_voltage_v", "battery_emf_v",
+                    "battery_internal_loss_w", "soc")
+    names = ("time_s", "speed_m_per_s", "cycle_speed_m_per_s", "grade_rad", "distance_m", "acceleration_m_per_s2") \
+        + step_columns
+    block = np.zeros((n, len(names)))
+    block[:, 0] = t
+    block[0, 1] = v_cycle[0]
+    block[1:, 1] = col["speed_m_per_s"]
+    v = block[:, 1]
+    block[:, 2] = v_cycle
+    block[:, 3] = np.asarray(cycle.grade_rad, dtype=float)[:n]
+    np.cumsum(col["distance_step_m"], out=block[1:, 4])
+    block[1:, 5] = np.diff(v) / h
+    for i, c in enumerate(step_columns, start=6):
+        block[1:, i] = col[c]
+    first = {"battery_voltage_v": emf0, "battery_emf_v": emf0, "soc": soc0}
+    for c, value in first.items():
+        block[0, names.index(c)] = value
+    ts = pd.DataFrame(block, columns=list(names), copy=False)
     p_shaft = col["motor_shaft_power_w"]
-    mode = np.where(p_shaft > 0.0, "motoring", np.where(p_shaft < 0.0, "regenerating", "idle"))
-    ts = pd.DataFrame({
-        "time_s": t,
-        "speed_m_per_s": v,
-        "cycle_speed_m_per_s": v_cycle,
-        "grade_rad": np.asarray(cycle.grade_rad, dtype=float)[:n],
-        "distance_m": pad(np.cumsum(col["distance_step_m"])),
-        "acceleration_m_per_s2": pad(np.diff(v) / h),
-        **{c: pad(col[c]) for c in (
-            "wheel_power_w", "aero_power_w", "rolling_power_w", "grade_power_w", "inertia_power_w",
-            "friction_brake_power_w", "transmission_loss_w", "motor_speed_rad_per_s", "motor_torque_n_m",
-            "motor_shaft_power_w", "motor_electrical_power_w", "motor_loss_w", "converter_loss_w", "aux_power_w",
-            "battery_power_w", "battery_current_a")},
-        "battery_voltage_v": pad(col["battery_voltage_v"], emf0),
-        "battery_emf_v": pad(col["battery_emf_v"], emf0),
-        "battery_internal_loss_w": pad(col["battery_internal_loss_w"]),
-        "soc": pad(col["soc"], soc0),
-        "mode": pd.Categorical(np.concatenate((["idle"], mode)), categories=["motoring", "regenerating", "idle"]),
-        "trace_miss": np.concatenate(([False], (v_cycle[1:] - v[1:]) > engine._MISS_TOLERANCE_M_PER_S)),
-    })
+    codes = np.full(n, 2, dtype=np.int8)  # idle
+    codes[1:][p_shaft > 0.0] = 0
+    codes[1:][p_shaft < 0.0] = 1
+    ts["mode"] = pd.Categorical.from_codes(codes, categories=["motoring", "regenerating", "idle"])
+    miss = np.zeros(n, dtype=bool)
+    miss[1:] = (v_cycle[1:] - v[1:]) > engine._MISS_TOLERANCE_M_PER_S
+    ts["trace_miss"] = miss
     # the ledger from the kernel's accumulators, so that a single run and a batch agree to the bit
     s = {c: float(row[i]) for i, c in enumerate(engine.SUMMARY_COLUMNS)}
     ledger = EnergyLedger(tuple(
