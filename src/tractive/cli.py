@@ -266,6 +266,26 @@ def vehicles_cmd(as_json):
         click.echo(f"{r['name']:<40} {r.get('title', '')}")
 
 
+@cli.command("calibrate")
+@click.option("--measured", "measured", multiple=True, required=True, type=click.Path(dir_okay=False),
+              help="Measured run CSV (time_s, speed_m_per_s or speed_kmh, battery_voltage_v, battery_current_a); repeat for more runs.")
+@click.option("--base", required=True, help="Vehicle to start from: preset name or TOML file.")
+@click.option("--out", required=True, type=click.Path(dir_okay=False), help="Vehicle TOML file to write.")
+@click.option("--current-sign", type=click.Choice(["discharge-positive", "discharge-negative"]), default="discharge-positive",
+              show_default=True, help="Sign convention of battery_current_a in the files.")
+@click.option("--parameters", default=None,
+              help="Comma-separated parameters to fit (default: a, c, mass, regen, aux; see docs/calibration.md).")
+@click.option("--window", "window_s", type=float, default=10.0, show_default=True, help="Energy-window length of the fit [s].")
+@click.option("--force", is_flag=True, help="Replace the output file if it exists.")
+@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
+def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force, as_json):
+    """Fit road load, mass, regeneration and auxiliary load to measured runs; write a vehicle file."""
+    from .calibrate import calibrate_cli
+
+    keys = [p.strip() for p in parameters.split(",") if p.strip()] if parameters else None
+    calibrate_cli(list(measured), base, out, current_sign, force, as_json, parameters=keys, window_s=window_s)
+
+
 @cli.command("validate")
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for validation.csv/.json/.png and consumption.csv.")

@@ -34,7 +34,7 @@ import numpy as np
 
 from .errors import InvalidInputError
 from .roadload import coastdown_to_road_load, inertial_mass_kg
-from .validation import Validated, check_table, from_mapping, integer, quantity, suggest, table
+from .validation import Validated, check_table, describe_value, from_mapping, integer, printable, quantity, suggest, table
 
 __all__ = [
     "Body",
@@ -161,7 +161,8 @@ class Motor(Validated):
 
     def __post_init__(self) -> None:
         if self.type not in MOTOR_TYPES:
-            raise InvalidInputError(f"motor.type = {self.type!r} is not known{suggest(str(self.type), MOTOR_TYPES)}; "
+            hint = suggest(self.type, MOTOR_TYPES) if isinstance(self.type, str) else ""
+            raise InvalidInputError(f"motor.type = {describe_value(self.type)} is not known{hint}; "
                                     f"allowed: {', '.join(MOTOR_TYPES)}")
         super().__post_init__()
         for key in _MOTOR_REQUIRED[self.type]:
@@ -374,6 +375,9 @@ class Vehicle:
             missing = [k for k, x in zip(("drag_coefficient", "frontal_area_m2", "rolling_resistance_coefficient"), aero) if x is None]
             raise InvalidInputError(f"body.{', body.'.join(missing)} required (or a [road_load] table of coast-down "
                                     "coefficients a_n, b_n_per_m_per_s, c_n_per_m2_per_s2)")
+        if self.road_load is not None and self.body.rolling_resistance_speed_coefficient_s_per_m != 0.0:
+            raise InvalidInputError("body.rolling_resistance_speed_coefficient_s_per_m must be 0 with [road_load]: the "
+                                    "coast-down B coefficient is the speed-dependent term")
         if self.road_load is not None and any(x is not None for x in aero):
             raise InvalidInputError("give either [road_load] coast-down coefficients or body drag_coefficient/"
                                     "frontal_area_m2/rolling_resistance_coefficient, not both")
@@ -478,12 +482,13 @@ def vehicle_from_dict(data: dict, *, where: str = "vehicle") -> Vehicle:
     valid = list(_TOP_LEVEL) + list(_SECTIONS)
     for key in data:
         if key not in valid:
-            raise InvalidInputError(f"unknown key '{key}' in {where}{suggest(key, valid)}; valid keys: {', '.join(valid)}")
+            raise InvalidInputError(f"unknown key '{printable(key)}' in {where}{suggest(key, valid)}; "
+                                    f"valid keys: {', '.join(valid)}")
     if "name" not in data:
         raise InvalidInputError(f"{where} needs a name = \"...\"")
     for key in ("name", "description", "source"):
         if key in data and not isinstance(data[key], str):
-            raise InvalidInputError(f"{key} must be a string, got {data[key]!r:.60}")
+            raise InvalidInputError(f"{key} must be a string, got {describe_value(data[key], 60)}")
     parts: dict[str, Any] = {}
     for section, cls in _SECTIONS.items():
         if section not in data:
@@ -503,7 +508,8 @@ def _check_cell_keys(table_: dict) -> dict:
     names = [f.name for f in dataclasses.fields(BatteryPack)] + list(_CELL_KEYS)
     for key in table_:
         if key not in names:
-            raise InvalidInputError(f"unknown key 'battery.{key}'{suggest(key, names)}; valid keys: {', '.join(names)}")
+            raise InvalidInputError(f"unknown key 'battery.{printable(key)}'{suggest(key, names)}; "
+                                    f"valid keys: {', '.join(names)}")
     if "cells_in_series" not in table_ or "cells_in_parallel" not in table_:
         raise InvalidInputError("battery cell keys need battery.cells_in_series and battery.cells_in_parallel")
     pack_level = [k for k in ("capacity_ah", "emf_v", "ocv_soc", "ocv_v", "internal_resistance_ohm", "resistance_soc",
@@ -518,19 +524,24 @@ def read_vehicle_toml(path_or_text, *, is_text: bool = False) -> Vehicle:
     """Read a vehicle file (or TOML text with ``is_text=True``); errors name the file and key."""
     if is_text:
         text, label = path_or_text, "vehicle text"
+        if not isinstance(text, str):
+            raise InvalidInputError(f"vehicle text must be a string, got {type(text).__name__}")
     else:
         path = Path(path_or_text)
         label = str(path)
         try:
-            text = path.read_text(encoding="utf-8")
+            text = path.read_bytes().decode("utf-8")  # as written: no newline translation, same as is_text=True
         except FileNotFoundError:
             raise InvalidInputError(f"vehicle file {path} does not exist") from None
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidInputError(f"cannot read vehicle file {path}: {exc}") from None
+    text = text.removeprefix("\ufeff")  # a byte-order mark, as some Windows editors write
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InvalidInputError(f"{label} is not valid TOML: {exc}") from None
+    except ValueError as exc:  # TOMLDecodeError, or an integer of more than 4300 digits
+        raise InvalidInputError(f"{label} is not valid TOML: {' '.join(str(exc).split())}") from None
+    except RecursionError:  # arrays or inline tables nested a few hundred deep
+        raise InvalidInputError(f"{label} is not valid TOML: arrays or inline tables are nested too deeply") from None
     try:
         return vehicle_from_dict(data, where=label)
     except InvalidInputError as exc:
@@ -538,6 +549,11 @@ def read_vehicle_toml(path_or_text, *, is_text: bool = False) -> Vehicle:
 
 
 # -- a small TOML writer for the structures above (tomllib reads, the standard library has no writer)
+
+# TOML basic strings must escape the quote, the backslash and every control character but tab.
+_TOML_ESCAPES = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\r": "\\r", "\b": "\\b", "\f": "\\f"}
+_TOML_CONTROL = frozenset(chr(i) for i in range(0x20) if i != 0x09) | {"\x7f"}
+
 
 def _toml_value(value: Any) -> str:
     if isinstance(value, bool):
@@ -549,8 +565,8 @@ def _toml_value(value: Any) -> str:
             raise InvalidInputError(f"cannot write a non-finite number ({value}) to TOML")
         return repr(value)
     if isinstance(value, str):
-        escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
-        return f'"{escaped}"'
+        chars = (_TOML_ESCAPES.get(c) or (f"\\u{ord(c):04x}" if c in _TOML_CONTROL else c) for c in value)
+        return '"' + "".join(chars) + '"'
     if isinstance(value, (tuple, list)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise InvalidInputError(f"cannot write {type(value).__name__} to TOML")

@@ -1,0 +1,178 @@
+#!/usr/bin/env python
+"""Calibrate a vehicle on the dynamometer runs of the project's shared data and predict held-out runs.
+
+Development-time only: the measured runs are not shipped with the package and no test reads them.
+Run from anywhere::
+
+    .venv/bin/python scripts/calibrate_measured.py
+    .venv/bin/python scripts/calibrate_measured.py --parameters a,b,c,mass,regen,aux   # B free as well
+    .venv/bin/python scripts/calibrate_measured.py --base chevrolet_bolt_2017 --window 30
+
+It reads the four runs in ``../shared/data/measured`` (relative to the repository root;
+``--data`` to change): UDDS, HWFET, constant 65 km/h and constant 110 km/h of one anonymised
+battery-electric car on a chassis dynamometer, 1 Hz, current positive on discharge (see that
+folder's README for origin and licence). Then it
+
+1. calibrates on all four runs and prints the report (fitted values, standard errors, per-run
+   residual and energy error), with the measured and simulated battery energy split into the
+   discharging and the charging (regeneration) part;
+2. calibrates on UDDS + HWFET + 65 km/h and predicts the 110 km/h run;
+3. does every leave-one-out combination: calibrate on three runs, predict the fourth;
+
+and prints the energy error of each prediction (simulated minus measured battery terminal energy,
+in % of the measured one), their mean absolute value and the worst. ``docs/calibration.md`` quotes
+the output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from tractive.calibrate import (
+    DEFAULT_PARAMETERS,
+    DEFAULT_WINDOW_S,
+    calibrate,
+    evaluate_run,
+    format_report,
+    read_measured_csv,
+    sample_power_w,
+    standstill_power_w,
+)
+from tractive.errors import TractiveError
+from tractive.presets import load_vehicle
+from tractive.simulate import simulate
+
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_DATA = REPO.parent / "shared" / "data" / "measured"
+RUNS = {
+    "udds": "bev_dyno_udds.csv",
+    "hwfet": "bev_dyno_hwfet.csv",
+    "const_65kmh": "bev_dyno_constant_65kmh.csv",
+    "const_110kmh": "bev_dyno_constant_110kmh.csv",
+}
+# A mid-size battery-electric sedan of similar mass and pack voltage (96 cells in series) as the
+# measured car, whose parameters are not published. Only its motor-efficiency map, transmission,
+# limits and battery matter for the fit: road load, mass, regeneration share and auxiliary load are
+# fitted.
+DEFAULT_BASE = "tesla_model_3_rwd_2022"
+KWH = 3.6e6
+
+
+def energy_split(vehicle, run) -> tuple[float, float, float, float]:
+    """Measured and simulated battery energy while discharging and while charging [kWh]."""
+    ts = simulate(vehicle, run.cycle).timeseries
+    h = np.diff(run.time_s)
+    sim = sample_power_w(ts["battery_power_w"].to_numpy()[1:], h)
+    meas = run.battery_power_w
+
+    def parts(p):
+        return (np.trapezoid(np.maximum(p, 0.0), run.time_s) / KWH, np.trapezoid(np.minimum(p, 0.0), run.time_s) / KWH)
+
+    return (*parts(meas), *parts(sim))
+
+
+def braking_ratio(vehicle, run) -> tuple[int, float, float]:
+    """Battery energy recovered in the run's decelerations against the wheel energy they release.
+
+    A deceleration is 4 s or more of falling speed. The wheel energy is the simulated one of
+    ``vehicle`` (its road load and mass): kinetic energy given up minus what the road load takes.
+    The battery can get back at most the regeneration share times the drivetrain efficiency of
+    it, so the ratio of the measured battery energy to it must be well below 1.
+    Returns the number of decelerations, the wheel energy [kWh] and the ratio.
+    """
+    ts = simulate(vehicle, run.cycle).timeseries
+    wheel = ts["wheel_power_w"].to_numpy()[1:] * np.diff(run.time_s)
+    p = run.battery_power_w
+    battery = 0.5 * (p[:-1] + p[1:]) * np.diff(run.time_s)
+    falling = np.diff(run.speed_m_per_s) < -0.15
+    events, w_sum, b_sum, i = 0, 0.0, 0.0, 0
+    while i < falling.size:
+        j = i
+        while j < falling.size and falling[j]:
+            j += 1
+        if j - i >= 4:
+            events += 1
+            w_sum += wheel[i:j].sum()
+            b_sum += battery[i:j].sum()
+        i = max(j, i + 1)
+    return events, w_sum / KWH, (b_sum / w_sum if w_sum < 0 else float("nan"))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="folder of the measured runs")
+    parser.add_argument("--base", default=DEFAULT_BASE, help="base vehicle: preset name or vehicle TOML file")
+    parser.add_argument("--parameters", default=",".join(DEFAULT_PARAMETERS),
+                        help="parameters to fit, comma-separated keys or aliases (a, b, c, mass, efficiency, regen, aux)")
+    parser.add_argument("--window", type=float, default=DEFAULT_WINDOW_S, help="energy window of the residual [s]")
+    parser.add_argument("--aux-from-standstill", action="store_true",
+                        help="hold the auxiliary load at the mean standstill power of the calibration runs "
+                             "(at least 0 W) instead of fitting it")
+    args = parser.parse_args(argv)
+
+    try:
+        runs = {name: read_measured_csv(args.data / file, name=name) for name, file in RUNS.items()}
+        base = load_vehicle(args.base)
+        params = [p for p in args.parameters.split(",") if p.strip()]
+        if args.aux_from_standstill:
+            params = [p for p in params if p.strip() not in ("aux", "auxiliary.power_w")]
+
+        def fit(names):
+            chosen = [runs[n] for n in names]
+            start = base
+            if args.aux_from_standstill:
+                aux, seconds = standstill_power_w(chosen)
+                if seconds > 0:
+                    start = base.replace(**{"auxiliary.power_w": max(aux, 0.0)})
+                print(f"  (auxiliary load held at {start.auxiliary.power_w:.1f} W: standstill power {aux:.1f} W "
+                      f"over {seconds:.0f} s of {' + '.join(names)})")
+            return calibrate(chosen, start, parameters=params, window_s=args.window)
+
+        print(f"base vehicle: {base.name} ({args.base}); window {args.window:g} s")
+        print("\n== calibrated on all four runs")
+        everything = fit(list(runs))
+        print(format_report(everything.report))
+        print("\n  battery energy [kWh]   measured: discharge  charge   fitted: discharge  charge   fitted/measured charge")
+        for name, run in runs.items():
+            md, mc, sd, sc = energy_split(everything.vehicle, run)
+            ratio = f"{sc / mc:.2f}" if mc else "-"
+            print(f"  {name:<21} {md:>19.4f} {mc:>7.4f} {sd:>17.4f} {sc:>7.4f}   {ratio:>8}")
+        print("\n  decelerations (>= 4 s): battery energy measured / wheel energy of the fitted vehicle")
+        for name, run in runs.items():
+            n, w, ratio = braking_ratio(everything.vehicle, run)
+            if n:
+                print(f"  {name:<21} {n:>3} decelerations, wheel {w:+.4f} kWh, battery/wheel {ratio:.2f}")
+
+        print("\n== predictions of runs left out of the calibration (energy error: simulated - measured)")
+        print(f"  {'calibrated on':<36} {'predicted run':<14} {'measured kWh':>12} {'predicted kWh':>13} {'error %':>8}"
+              "   errors on the calibration runs %")
+        splits = [("udds", "hwfet", "const_65kmh")] + [tuple(n for n in runs if n != held) for held in runs]
+        errors = []
+        fits = {}
+        for i, train in enumerate(splits):
+            held = [n for n in runs if n not in train]
+            cal = fits[train] = fits.get(train) or fit(train)
+            for h in held:
+                ev = evaluate_run(cal.vehicle, runs[h], window_s=args.window)
+                if i > 0:
+                    errors.append(ev["energy_error_percent"])
+                own = " ".join(f"{r['energy_error_percent']:+.2f}" for r in cal.report["runs"])
+                print(f"  {' + '.join(train):<36} {h:<14} {ev['energy_measured_j'] / KWH:>12.4f} "
+                      f"{ev['energy_simulated_j'] / KWH:>13.4f} {ev['energy_error_percent']:>+8.2f}   {own}")
+            if i == 0:
+                print("  -- leave one out:")
+        err = np.abs(errors)
+        print(f"\n  leave-one-out: mean |error| {err.mean():.2f} %, worst {err.max():.2f} % "
+              "(goal: 2.5 % mean, 6 % worst)")
+    except TractiveError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

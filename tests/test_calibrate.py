@@ -1,0 +1,443 @@
+"""Calibration from measured runs: reading, fitting, uncertainty, identifiability, the CLI function.
+
+The measured runs here are synthetic: the package simulates a vehicle of known parameters and the
+battery current is given 2 % gaussian noise (seeded). The simulation reports the mean power of each
+step between samples, a measured run the values at the sample instants; the synthetic samples are
+made from the step means by :func:`tractive.calibrate.sample_power_w`, the same conversion the fit
+applies to its own simulation, so the model is exactly right for these data and only the noise
+stands between the fit and the true values. (The dynamometer runs in the project's shared data are
+never read here; see scripts/calibrate_measured.py.)
+"""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tractive.calibrate import (
+    DEFAULT_PARAMETERS,
+    PARAMETERS,
+    MeasuredRun,
+    calibrate,
+    calibrate_cli,
+    evaluate_run,
+    read_measured_csv,
+    road_load_form,
+    sample_power_w,
+)
+from tractive.cycles import DriveCycle, load_cycle
+from tractive.errors import InvalidInputError
+from tractive.presets import load_vehicle
+from tractive.simulate import simulate
+from tractive.vehicle import read_vehicle_toml, vehicle_from_dict
+
+TRUE = {
+    "road_load.a_n": 180.0,
+    "road_load.b_n_per_m_per_s": 3.0,
+    "road_load.c_n_per_m2_per_s2": 0.42,
+    "body.mass_kg": 1850.0,
+    "motor.efficiency_scale": 1.02,
+    "regen.max_fraction": 0.8,
+    "auxiliary.power_w": 400.0,
+}
+# where each fit starts: every fitted value wrong by 5-35 %
+PERTURBED = {
+    "road_load.a_n": 130.0,
+    "road_load.b_n_per_m_per_s": 1.0,
+    "road_load.c_n_per_m2_per_s2": 0.35,
+    "body.mass_kg": 1700.0,
+    "motor.efficiency_scale": 0.97,
+    "regen.max_fraction": 0.6,
+    "auxiliary.power_w": 150.0,
+}
+
+
+def constant_speed(kmh: float, seconds: int = 600) -> DriveCycle:
+    t = np.arange(seconds + 1, dtype=float)
+    return DriveCycle(f"constant_{kmh:g}kmh", t, np.full(t.size, kmh / 3.6))
+
+
+def synthetic_run(vehicle, cycle, rng, noise=0.02) -> MeasuredRun:
+    """What a logger would record on ``vehicle`` driving ``cycle``: instant values, noisy current."""
+    ts = simulate(vehicle, cycle).timeseries
+    h = np.diff(ts["time_s"].to_numpy())
+    power = sample_power_w(ts["battery_power_w"].to_numpy()[1:], h)
+    volts = sample_power_w(ts["battery_voltage_v"].to_numpy()[1:], h)
+    current = power / volts * (1.0 + noise * rng.standard_normal(power.size))
+    return MeasuredRun(cycle.name, ts["time_s"], ts["speed_m_per_s"], volts, current)
+
+
+@pytest.fixture(scope="module")
+def true_vehicle():
+    return road_load_form(load_vehicle("chevrolet_bolt_2017")).replace(**TRUE)
+
+
+@pytest.fixture(scope="module")
+def runs(true_vehicle):
+    rng = np.random.default_rng(20240611)
+    cycles = [load_cycle("udds"), load_cycle("hwfet"), constant_speed(100.0)]
+    return [synthetic_run(true_vehicle, c, rng) for c in cycles]
+
+
+def perturbed_base(true_vehicle, keys):
+    return true_vehicle.replace(**{k: PERTURBED[k] for k in keys})
+
+
+def write_run(run: MeasuredRun, path, *, sign=1.0, speed="speed_m_per_s"):
+    speeds = run.speed_m_per_s * (3.6 if speed == "speed_kmh" else 1.0)
+    frame = pd.DataFrame({"time_s": run.time_s, speed: speeds, "battery_voltage_v": run.battery_voltage_v,
+                          "battery_current_a": sign * run.battery_current_a})
+    frame.to_csv(path, index=False, float_format="%.12g")
+    return path
+
+
+def assert_recovered(cal, keys, max_relative_se):
+    for k in keys:
+        p = cal.report["parameters"][k]
+        true = TRUE[k]
+        assert p["std_error"] is not None, k
+        assert abs(p["value"] - true) < 3.0 * p["std_error"], (k, p["value"], true, p["std_error"])
+        assert p["std_error"] < max_relative_se * abs(true), (k, p["std_error"])
+
+
+# -- the fit recovers known parameters ------------------------------------------------------------
+
+
+def test_recovers_road_load_efficiency_and_aux_within_their_uncertainty(true_vehicle, runs):
+    keys = ("road_load.a_n", "road_load.b_n_per_m_per_s", "road_load.c_n_per_m2_per_s2", "motor.efficiency_scale",
+            "auxiliary.power_w")
+    base = perturbed_base(true_vehicle, keys)
+    cal = calibrate(runs, base, parameters=keys)
+    assert cal.keys == keys
+    # meaningful: the standard errors are small against the values (B, the weakest, ~15 %)
+    assert_recovered(cal, keys, max_relative_se=0.2)
+    for k in ("road_load.a_n", "road_load.c_n_per_m2_per_s2", "motor.efficiency_scale", "auxiliary.power_w"):
+        assert cal.report["parameters"][k]["std_error"] < 0.06 * abs(TRUE[k]), k
+    # the start was far off; the fitted vehicle reproduces every run's energy within 0.3 %
+    for r in cal.report["runs"]:
+        assert abs(r["energy_error_percent"]) < 0.3, r
+    assert 1.0 <= cal.report["condition_number"] < 1e5
+
+
+def test_default_parameters_recover_mass_and_regeneration(true_vehicle, runs):
+    base = perturbed_base(true_vehicle, DEFAULT_PARAMETERS)
+    cal = calibrate(runs, base)
+    assert cal.keys == DEFAULT_PARAMETERS
+    assert_recovered(cal, DEFAULT_PARAMETERS, max_relative_se=0.06)
+    rep = cal.report
+    mass = rep["parameters"]["body.mass_kg"]
+    assert mass["inertial_mass_kg"] == pytest.approx(cal.vehicle.body.inertial_mass_kg)
+    assert mass["inertial_mass_kg"] > mass["value"]  # the wheels' inertia comes on top
+    assert set(rep["correlation"]) == set(DEFAULT_PARAMETERS)
+    for a in DEFAULT_PARAMETERS:
+        assert rep["correlation"][a][a] == pytest.approx(1.0)
+        for b in DEFAULT_PARAMETERS:
+            assert rep["correlation"][a][b] == pytest.approx(rep["correlation"][b][a])
+            assert -1.0 <= rep["correlation"][a][b] <= 1.0
+    assert np.allclose(np.sqrt(np.diag(cal.covariance)), cal.std_errors)
+    # the noise level: 2 % of the current, far below the signal
+    for r in rep["runs"]:
+        assert 0 < r["rms_residual_w"] < 0.05 * r["rms_measured_power_w"]
+    json.dumps(rep, allow_nan=False)
+
+
+def test_without_noise_the_fit_is_exact(true_vehicle):
+    rng = np.random.default_rng(1)
+    clean = [synthetic_run(true_vehicle, c, rng, noise=0.0) for c in (load_cycle("udds"), constant_speed(110.0))]
+    keys = ("road_load.a_n", "road_load.c_n_per_m2_per_s2", "body.mass_kg", "motor.efficiency_scale",
+            "auxiliary.power_w")
+    cal = calibrate(clean, perturbed_base(true_vehicle, keys), parameters=keys)
+    for k in keys:
+        assert cal.report["parameters"][k]["value"] == pytest.approx(TRUE[k], rel=1e-6), k
+
+
+def test_fitted_vehicle_is_the_base_with_the_fitted_values(true_vehicle, runs, tmp_path):
+    keys = ("road_load.a_n", "road_load.c_n_per_m2_per_s2", "auxiliary.power_w")
+    base = perturbed_base(true_vehicle, keys)
+    cal = calibrate(runs, base, parameters=["a", "c", "aux"], name="fitted car")
+    v = cal.vehicle
+    assert v.name == "fitted car" and "Calibrated" in v.description
+    for k in keys:
+        assert PARAMETERS[k].value(v) == cal.report["parameters"][k]["value"]
+    for k in set(TRUE) - set(keys):
+        assert PARAMETERS[k].value(v) == PARAMETERS[k].value(base)
+    assert v.motor == base.motor and v.battery == base.battery and v.transmission == base.transmission
+    back = read_vehicle_toml(v.write_toml(tmp_path / "fitted.toml"))
+    assert back == v
+
+
+def test_evaluate_run_of_the_true_vehicle(true_vehicle, runs):
+    for run in runs:
+        ev = evaluate_run(true_vehicle, run)
+        assert abs(ev["energy_error_percent"]) < 0.3
+        assert ev["energy_measured_j"] == pytest.approx(run.energy_j)
+        assert ev["distance_m"] == pytest.approx(run.distance_m)
+
+
+def test_road_load_form_keeps_the_road_load():
+    v = load_vehicle("chevrolet_bolt_2017")
+    rl = road_load_form(v)
+    assert rl.road_load is not None and rl.body.drag_coefficient is None
+    assert rl.road_load.c_n_per_m2_per_s2 == pytest.approx(0.5 * 1.225 * 0.29 * 2.845)
+    assert rl.road_load.a_n == pytest.approx(0.0073 * v.body.mass_kg * 9.81)
+    a = simulate(v, load_cycle("udds")).summary["battery_terminal_energy_j"]
+    b = simulate(rl, load_cycle("udds")).summary["battery_terminal_energy_j"]
+    assert b == pytest.approx(a, rel=1e-12)
+    assert road_load_form(rl) is rl
+
+
+# -- refusals: what the data cannot determine ------------------------------------------------------
+
+
+def test_constant_speed_runs_cannot_determine_the_mass(true_vehicle):
+    rng = np.random.default_rng(2)
+    runs = [synthetic_run(true_vehicle, constant_speed(kmh), rng) for kmh in (50.0, 80.0, 120.0)]
+    with pytest.raises(InvalidInputError) as exc:
+        calibrate(runs, true_vehicle, parameters=["a", "c", "mass"])
+    msg = str(exc.value)
+    assert "body.mass_kg" in msg and "no acceleration" in msg and "add such a run" in msg.lower()
+    # the default set also needs braking for the regeneration share
+    with pytest.raises(InvalidInputError, match=r"body\.mass_kg, regen\.max_fraction"):
+        calibrate(runs, true_vehicle)
+    # without mass and regeneration share the same runs do determine the road load
+    cal = calibrate(runs, true_vehicle.replace(**{"road_load.a_n": 150.0}), parameters=["a", "c"])
+    assert cal.report["parameters"]["road_load.a_n"]["value"] == pytest.approx(180.0, rel=0.05)
+
+
+def test_road_load_efficiency_and_regeneration_together_are_refused():
+    # with a constant-efficiency motor, road load x k, efficiency x k, regeneration share / k^2 is
+    # the same battery power: the normalised J^T J is singular
+    data = road_load_form(load_vehicle("chevrolet_bolt_2017")).to_dict()
+    for key in ("power_fraction", "efficiency_by_power_fraction"):
+        data["motor"].pop(key)
+    data["motor"].update(type="constant_efficiency", efficiency=0.9)
+    vehicle = vehicle_from_dict(data)
+    rng = np.random.default_rng(3)
+    runs = [synthetic_run(vehicle, load_cycle(n), rng) for n in ("udds", "hwfet")]
+    with pytest.raises(InvalidInputError) as exc:
+        calibrate(runs, vehicle, parameters=["a", "c", "mass", "efficiency", "regen"])
+    msg = str(exc.value)
+    assert "cannot tell apart" in msg and "motor.efficiency_scale" in msg and "regen.max_fraction" in msg
+    assert "condition number" in msg and "leave motor.efficiency_scale out" in msg
+
+
+def test_all_seven_parameters_are_refused_with_an_efficiency_map(true_vehicle, runs):
+    # only the shape of the power-fraction map separates them: nearly singular, refused too
+    with pytest.raises(InvalidInputError, match="cannot tell apart.*motor.efficiency_scale.*fix one of them"):
+        calibrate(runs, perturbed_base(true_vehicle, TRUE), parameters=list(TRUE))
+
+
+def test_runs_at_two_speeds_cannot_separate_rolling_resistance_from_aux(true_vehicle):
+    rng = np.random.default_rng(4)
+    runs = [synthetic_run(true_vehicle, constant_speed(kmh), rng) for kmh in (50.0, 100.0)]
+    with pytest.raises(InvalidInputError, match=r"cannot tell apart road_load\.a_n.*auxiliary\.power_w"):
+        calibrate(runs, true_vehicle, parameters=["a", "c", "aux"])
+
+
+def test_too_little_data(true_vehicle):
+    run = synthetic_run(true_vehicle, load_cycle("udds").segment(0, 40), np.random.default_rng(5))
+    with pytest.raises(InvalidInputError, match="too little data: 4 energy window"):
+        calibrate([run], true_vehicle)
+
+
+def test_reversed_current_sign_is_caught(true_vehicle, runs, tmp_path):
+    udds = runs[0]
+    path = write_run(udds, tmp_path / "logger.csv", sign=-1.0)
+    wrong = read_measured_csv(path)
+    assert wrong.energy_j == pytest.approx(-udds.energy_j, rel=1e-9)
+    with pytest.raises(InvalidInputError, match="current sign is probably reversed.*discharge-negative"):
+        calibrate([wrong], true_vehicle, parameters=["a"])
+    right = read_measured_csv(path, current_sign="discharge-negative")
+    assert right.energy_j == pytest.approx(udds.energy_j, rel=1e-9)
+    np.testing.assert_allclose(right.battery_current_a, udds.battery_current_a, rtol=1e-11)
+
+
+def test_bad_arguments(true_vehicle, runs):
+    with pytest.raises(InvalidInputError, match=r"unknown calibration parameter 'mas'.*did you mean 'mass'"):
+        calibrate(runs, true_vehicle, parameters=["mas"])
+    with pytest.raises(InvalidInputError, match="named twice"):
+        calibrate(runs, true_vehicle, parameters=["a", "road_load.a_n"])
+    with pytest.raises(InvalidInputError, match="at least one measured run"):
+        calibrate([], true_vehicle)
+    with pytest.raises(InvalidInputError, match="distinct names"):
+        calibrate([runs[0], runs[0]], true_vehicle)
+    with pytest.raises(InvalidInputError, match="window_s"):
+        calibrate(runs, true_vehicle, window_s=0.0)
+    with pytest.raises(InvalidInputError, match="current_sign must be one of"):
+        read_measured_csv("whatever.csv", current_sign="negative")
+
+
+# -- reading measured CSV files -------------------------------------------------------------------
+
+
+def test_read_measured_csv_round_trip_and_speed_in_kmh(runs, tmp_path):
+    run = runs[1]
+    back = read_measured_csv(write_run(run, tmp_path / "hwfet.csv", speed="speed_kmh"))
+    assert back.name == "hwfet" and back.source.endswith("hwfet.csv")
+    np.testing.assert_allclose(back.speed_m_per_s, run.speed_m_per_s, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(back.battery_power_w, run.battery_power_w, rtol=1e-10)
+    assert back.energy_j == pytest.approx(run.energy_j, rel=1e-10)
+
+
+def test_any_sample_rate(true_vehicle, tmp_path):
+    # a 2 Hz log with a pause in logging (uneven steps) reads and fits
+    rng = np.random.default_rng(6)
+    cycle = load_cycle("udds").resample(0.5)
+    keep = np.ones(cycle.n_samples, dtype=bool)
+    keep[101:105] = False
+    cycle = DriveCycle("udds_2hz", cycle.time_s[keep], cycle.speed_m_per_s[keep])
+    run = read_measured_csv(write_run(synthetic_run(true_vehicle, cycle, rng), tmp_path / "udds_2hz.csv"))
+    cal = calibrate([run], true_vehicle.replace(**{"road_load.a_n": 150.0}), parameters=["a"])
+    p = cal.report["parameters"]["road_load.a_n"]
+    assert abs(p["value"] - 180.0) < 3 * p["std_error"]
+
+
+GOOD = "time_s,speed_kmh,battery_voltage_v,battery_current_a\n0,0,390,0.1\n1,3.6,389.5,10\n2,7.2,389,20\n"
+
+
+@pytest.mark.parametrize("text, message", [
+    ("time_s,speed_kmh,battery_voltage_v\n0,0,390\n1,3.6,389\n",
+     r"has no column 'battery_current_a'.*columns found: time_s, speed_kmh, battery_voltage_v"),
+    ("time_s,speed_kmh,battery_voltage_v,battery_curent_a\n0,0,390,1\n1,3.6,389,2\n",
+     r"no column 'battery_current_a' \(did you mean 'battery_curent_a'\?\)"),
+    ("time_s,battery_voltage_v,battery_current_a\n0,390,1\n1,389,2\n", "has no speed column"),
+    ("speed_kmh,battery_voltage_v,battery_current_a\n0,390,1\n1,389,2\n", "has no time column 'time_s'"),
+    (GOOD.replace("1,3.6,389.5,10", "1,3.6,389.5,nan"), r"NaN \(missing value\) in column 'battery_current_a' at row 2 \(line 3\)"),
+    (GOOD.replace("2,7.2,389,20", "2,7.2,NaN,20"), r"NaN \(missing value\) in column 'battery_voltage_v' at row 3 \(line 4\)"),
+    (GOOD.replace("1,3.6,389.5,10", "1,3.6,389.5"), r"empty cell in column 'battery_current_a' at row 2 \(line 3\)"),
+    (GOOD.replace("1,3.6,389.5,10", "1,3.6,389.5,10,7"), "cannot be read as CSV"),
+    (GOOD.replace("1,3.6,389.5,10", "1,3.6,389.5,ten"), r"non-numeric value 'ten' in column 'battery_current_a' at row 2"),
+    (GOOD.replace("2,7.2", "1,7.2"), r"time_s must increase: 1 s at row 3 \(line 4\) repeats 1 s at row 2"),
+    (GOOD.replace("2,7.2", "0.5,7.2"), r"time_s must increase: 0.5 s at row 3 \(line 4\) is before 1 s"),
+    (GOOD.replace("1,3.6,389.5", "1,3.6,-389.5"), r"battery_voltage_v must be > 0, got -389.5 V at row 2 \(line 3\)"),
+    (GOOD.replace("1,3.6,", "1,-3.6,"), "negative speed"),
+    ("time_s,speed_kmh,battery_voltage_v,battery_current_a\n0,0,390,1\n", "at least 2 samples"),
+    ("time_s,speed_kmh,battery_voltage_v,battery_current_a,battery_current_a\n0,0,390,1,1\n1,3.6,389,2,2\n",
+     "column 'battery_current_a' appears more than once"),
+    ("", "is empty"),
+    (GOOD.replace("389.5,10", "1e300,1e10"), r"battery power V \* I overflows at row 2 \(line 3\)"),
+    ('time_s,speed_kmh,"battery\nvolts",battery_current_a\n0,0,390,1\n1,3.6,389,2\n',
+     r"no column 'battery_voltage_v'.*columns found: time_s, speed_kmh, battery\\nvolts, battery_current_a"),
+])
+def test_bad_measured_csv(tmp_path, text, message):
+    path = tmp_path / "run.csv"
+    path.write_text(text)
+    with pytest.raises(InvalidInputError, match=message) as exc:
+        read_measured_csv(path)
+    assert f"measured file '{path}'" in str(exc.value)
+    assert "\n" not in str(exc.value)
+
+
+def test_missing_file_and_folder(tmp_path):
+    with pytest.raises(InvalidInputError, match="not found"):
+        read_measured_csv(tmp_path / "nope.csv")
+    with pytest.raises(InvalidInputError, match="is a directory"):
+        read_measured_csv(tmp_path)
+
+
+def test_blank_lines_are_skipped_and_row_numbers_stay_file_lines(tmp_path):
+    path = tmp_path / "run.csv"
+    path.write_text(GOOD.replace("1,3.6,389.5,10\n", "\n1,3.6,389.5,10\n").replace("2,7.2,389,20", "2,7.2,389,"))
+    with pytest.raises(InvalidInputError, match=r"empty cell in column 'battery_current_a' at row 4 \(line 5\)"):
+        read_measured_csv(path)
+    path.write_text(GOOD.replace("1,3.6,389.5,10\n", "\n1,3.6,389.5,10\n"))
+    run = read_measured_csv(path)
+    assert run.time_s.tolist() == [0.0, 1.0, 2.0]
+    assert run.battery_current_a.tolist() == [0.1, 10.0, 20.0]
+
+
+def test_measured_run_checks_its_arrays():
+    t = np.arange(5.0)
+    ok = dict(time_s=t, speed_m_per_s=np.ones(5), battery_voltage_v=np.full(5, 390.0), battery_current_a=np.ones(5))
+    run = MeasuredRun("r", **ok)
+    assert not run.battery_current_a.flags.writeable
+    assert run.cycle.distance_m == pytest.approx(4.0)
+    with pytest.raises(InvalidInputError, match="battery_current_a has 4 values but time_s has 5"):
+        MeasuredRun("r", **dict(ok, battery_current_a=np.ones(4)))
+    with pytest.raises(InvalidInputError, match=r"battery power V \* I overflows at t = 1 s \(index 1\)"):
+        MeasuredRun("r", **dict(ok, battery_current_a=[1.0, 1e306, 1.0, 1.0, 1.0], battery_voltage_v=np.full(5, 1e3)))
+    with pytest.raises(InvalidInputError, match=r"battery_voltage_v is not finite \(nan\) at t = 2 s"):
+        MeasuredRun("r", **dict(ok, battery_voltage_v=[390.0, 390.0, np.nan, 390.0, 390.0]))
+    with pytest.raises(InvalidInputError, match="strictly increasing"):
+        MeasuredRun("r", **dict(ok, time_s=[0.0, 1.0, 1.0, 2.0, 3.0]))
+    with pytest.raises(InvalidInputError, match="must be >= 0"):
+        MeasuredRun("r", **dict(ok, speed_m_per_s=[0.0, -1.0, 0.0, 0.0, 0.0]))
+
+
+# -- the function behind `tractive calibrate` ------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def csv_runs(runs, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("measured")
+    return [write_run(r, folder / f"{r.name}.csv", sign=-1.0) for r in runs]
+
+
+def test_calibrate_cli_writes_the_vehicle_and_prints_a_report(true_vehicle, csv_runs, tmp_path, capsys):
+    base_file = perturbed_base(true_vehicle, DEFAULT_PARAMETERS).write_toml(tmp_path / "base.toml")
+    out = tmp_path / "fitted.toml"
+    report = calibrate_cli([str(p) for p in csv_runs], str(base_file), str(out), "discharge-negative", False, False)
+    text = capsys.readouterr().out
+    assert "road_load.a_n" in text and "condition number" in text and f"wrote {out}" in text
+    assert report["out"] == str(out)
+    fitted = read_vehicle_toml(out)
+    for k in DEFAULT_PARAMETERS:
+        assert PARAMETERS[k].value(fitted) == pytest.approx(report["parameters"][k]["value"])
+        p = report["parameters"][k]
+        assert abs(p["value"] - TRUE[k]) < 3 * p["std_error"], k
+    assert [r["name"] for r in report["runs"]] == ["udds", "hwfet", "constant_100kmh"]
+
+    # an existing file is kept (and nothing is fitted) unless force
+    before = out.read_text()
+    with pytest.raises(InvalidInputError, match="exists; pass --force") as exc:
+        calibrate_cli([str(p) for p in csv_runs], str(base_file), str(out), "discharge-negative", False, False)
+    assert exc.value.exit_code == 2 and out.read_text() == before
+    again = calibrate_cli([str(csv_runs[0]), str(csv_runs[2])], str(base_file), str(out), "discharge-negative",
+                          True, True, parameters="a,c,aux")
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["out"] == str(out) and set(printed["parameters"]) == set(again["parameters"])
+    assert list(printed["parameters"]) == ["road_load.a_n", "road_load.c_n_per_m2_per_s2", "auxiliary.power_w"]
+    assert read_vehicle_toml(out).road_load.a_n == pytest.approx(again["parameters"]["road_load.a_n"]["value"])
+
+
+def test_calibrate_cli_errors(csv_runs, tmp_path):
+    out = str(tmp_path / "fitted.toml")
+    with pytest.raises(InvalidInputError, match="at least one measured run"):
+        calibrate_cli([], "chevrolet_bolt_2017", out, "discharge-positive", False, False)
+    with pytest.raises(InvalidInputError, match="unknown vehicle preset"):
+        calibrate_cli([str(csv_runs[0])], "no_such_car", out, "discharge-positive", False, False)
+    with pytest.raises(InvalidInputError, match="current_sign must be one of"):
+        calibrate_cli([str(csv_runs[0])], "chevrolet_bolt_2017", out, "backwards", False, False)
+    with pytest.raises(InvalidInputError, match="is a folder"):
+        calibrate_cli([str(csv_runs[0])], "chevrolet_bolt_2017", str(tmp_path), "discharge-positive", False, False)
+    with pytest.raises(InvalidInputError, match="does not exist"):
+        calibrate_cli([str(csv_runs[0])], "chevrolet_bolt_2017", str(tmp_path / "x" / "f.toml"), "discharge-positive",
+                      False, False)
+    # the files log discharge as negative: read as they are, the sign check refuses them
+    with pytest.raises(InvalidInputError, match="current sign is probably reversed"):
+        calibrate_cli([str(csv_runs[0])], "chevrolet_bolt_2017", out, "discharge-positive", False, False)
+    assert not (tmp_path / "fitted.toml").exists()
+
+
+def test_calibrate_command_line(true_vehicle, csv_runs, tmp_path, capsys):
+    from tractive.cli import main
+
+    base_file = tmp_path / "base.toml"
+    true_vehicle.write_toml(base_file)
+    out = tmp_path / "fitted.toml"
+    args = ["calibrate", "--base", str(base_file), "--out", str(out), "--current-sign", "discharge-negative"]
+    for p in csv_runs:
+        args += ["--measured", str(p)]
+    assert main(args + ["--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert out.exists() and report["out"] == str(out)
+    # the file exists now: refused without --force, one line, status 2
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "exists" in err and err.count("\n") == 1 and "Traceback" not in err
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time_s,speed_kmh,battery_voltage_v\n0,0,400\n1,1,400\n")
+    assert main(["calibrate", "--base", str(base_file), "--out", str(tmp_path / "x.toml"), "--measured", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "battery_current_a" in err and err.count("\n") == 1
