@@ -46,7 +46,7 @@ import pandas as pd
 
 from .errors import InvalidInputError
 from .units import M_PER_S_PER_KMH
-from .validation import as_finite_array, check_scalar, suggest
+from .validation import as_finite_array, check_scalar, printable, suggest
 
 __all__ = [
     "DriveCycle",
@@ -154,7 +154,14 @@ class DriveCycle:
         time = as_finite_array(f"{who} time_s", self.time_s, "s", min_size=1)
         if time.size < 2:
             raise InvalidInputError(f"{who} needs at least 2 samples, got {time.size}")
-        step = np.diff(time)
+        with np.errstate(over="ignore", invalid="ignore"):
+            step = np.diff(time)
+            span = time[-1] - time[0]
+        if (step > 0).all() and not (np.isfinite(step).all() and np.isfinite(span)):
+            raise InvalidInputError(
+                f"{who} time_s spans {time[0]:g} to {time[-1]:g} s: too long a span to compute with (the time "
+                "differences overflow)"
+            )
         if not (step > 0).all():
             i = int(np.argmax(~(step > 0)))
             what = "repeats" if time[i + 1] == time[i] else "goes back from"
@@ -171,6 +178,13 @@ class DriveCycle:
                 f"{who} speed_m_per_s must be >= 0, got {speed[i]:g} m/s at t = {time[i]:g} s (index {i})"
             )
         speed = speed + 0.0  # turns -0.0 into 0.0
+        with np.errstate(over="ignore", invalid="ignore"):
+            distance = float(np.trapezoid(speed, time))
+        if not math.isfinite(distance):
+            raise InvalidInputError(
+                f"{who} speed_m_per_s up to {speed.max():g} m/s over {time[-1] - time[0]:g} s gives a distance "
+                "too large to compute with (it overflows)"
+            )
 
         if self.grade_rad is None:
             grade = np.zeros(n)
@@ -550,31 +564,37 @@ def _speed_text(column: str, value_m_per_s: float) -> str:
     return f"{value_m_per_s:g} m/s"
 
 
+# A cell is a plain decimal number: ASCII digits, an optional sign, point and exponent. Python's
+# float() alone would also take '1_000' (1000), non-ASCII digits and 'infinity'.
+_PLAIN_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
 def _numbers(frame: pd.DataFrame, column: str, label: str) -> np.ndarray:
     """Cells of ``column`` as finite floats; the first bad cell is reported with its row."""
     cells = [str(s).strip() for s in frame[column].to_numpy(dtype=object)]
-    try:
-        values = np.array(cells, dtype=str).astype(float)
-    except ValueError:
-        values = None
-    if values is None or not np.isfinite(values).all():
-        parsed = []
-        for idx, cell in zip(frame.index, cells):
-            if cell == "":
-                raise InvalidInputError(f"{label}: empty cell in column '{column}' at {_where(idx)}")
-            try:
-                v = float(cell)
-            except ValueError:
-                raise InvalidInputError(
-                    f"{label}: non-numeric value {cell[:40]!r} in column '{column}' at {_where(idx)}"
-                ) from None
-            if math.isnan(v):
-                raise InvalidInputError(f"{label}: NaN (missing value) in column '{column}' at {_where(idx)}")
-            if not math.isfinite(v):
-                raise InvalidInputError(f"{label}: infinite value {cell!r} in column '{column}' at {_where(idx)}")
-            parsed.append(v)
-        values = np.array(parsed, dtype=float)
-    return values
+    name = printable(column, 40)
+    parsed = []
+    for idx, cell in zip(frame.index, cells):
+        if _PLAIN_NUMBER.fullmatch(cell):
+            v = float(cell)
+            if math.isfinite(v):
+                parsed.append(v)
+                continue
+            raise InvalidInputError(f"{label}: value {cell[:40]!r} in column '{name}' at {_where(idx)} is beyond the "
+                                    "range of a float (infinite)")
+        if cell == "":
+            raise InvalidInputError(f"{label}: empty cell in column '{name}' at {_where(idx)}")
+        try:
+            v = float(cell)
+        except ValueError:
+            v = None
+        if v is not None and math.isnan(v):
+            raise InvalidInputError(f"{label}: NaN (missing value) in column '{name}' at {_where(idx)}")
+        if v is not None and math.isinf(v):
+            raise InvalidInputError(f"{label}: infinite value {cell[:40]!r} in column '{name}' at {_where(idx)}")
+        raise InvalidInputError(f"{label}: non-numeric value {cell[:40]!r} in column '{name}' at {_where(idx)}; "
+                                "expected a plain decimal number such as 12.5 or 1e-3")
+    return np.array(parsed, dtype=float)
 
 
 def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.ndarray) -> np.ndarray:
@@ -587,17 +607,18 @@ def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.nda
     movement, or, before the first movement, from the first interval with movement. A trace that
     never moves is level.
     """
-    dist = 0.5 * (speed[1:] + speed[:-1]) * np.diff(time)
+    dist = 0.5 * (speed[1:] + speed[:-1]) * np.diff(time)  # finite: DriveCycle checks the distance first
     moving = dist > 0
     if not moving.any():
         return np.zeros(time.size)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(moving, np.diff(elevation) / np.where(moving, dist, 1.0), np.nan)
-    steep = moving & (np.abs(ratio) >= 1.0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        rise = np.diff(elevation)  # an overflow (inf) is caught as steeper than vertical below
+        ratio = np.where(moving, rise / np.where(moving, dist, 1.0), np.nan)
+    steep = moving & ~(np.abs(ratio) < 1.0)
     if steep.any():
         k = int(np.argmax(steep))
         raise InvalidInputError(
-            f"elevation_m changes by {np.diff(elevation)[k]:g} m between {_where(k)} and {_where(k + 1)} "
+            f"elevation_m changes by {rise[k]:g} m between {_where(k)} and {_where(k + 1)} "
             f"while the vehicle travels only {dist[k]:g} m: steeper than vertical; smooth the elevation "
             "or give grade instead"
         )
@@ -612,18 +633,35 @@ def _read_table(source: Any, label: str) -> pd.DataFrame:
             warnings.simplefilter("error")  # a ParserWarning (ragged row, ...) is an error here
             frame = pd.read_csv(
                 source,
-                dtype=str,
+                dtype=object,  # cells as Python strings; dtype=str builds an Arrow string array per column
                 na_filter=False,
                 skip_blank_lines=False,
                 index_col=False,
                 encoding="utf-8-sig",
             )
     except pd.errors.EmptyDataError:
-        raise InvalidInputError(f"{label} is empty: expected a CSV header line with column '{TIME_COLUMN}'") from None
+        frame = pd.DataFrame()
     except Exception as exc:
         raise InvalidInputError(f"{label} cannot be read as CSV: {_one_line(exc)}") from exc
+    if len(frame.columns) == 0:
+        raise InvalidInputError(
+            f"{label} is empty (or its first line is blank): expected a CSV header line with column '{TIME_COLUMN}'"
+        )
     frame = frame.fillna("")
     return frame
+
+
+def _blank_rows(frame: pd.DataFrame, first: Any) -> np.ndarray:
+    """Rows whose cells are all blank (blank lines), which are skipped; the index keeps the line numbers.
+
+    Only rows with a blank cell in column ``first`` can be blank, so only those are looked at
+    across all columns (a file may have thousands of columns).
+    """
+    blank = np.array([not str(c).strip() for c in frame[first].to_numpy(dtype=object)], dtype=bool)
+    rows = np.flatnonzero(blank)
+    if rows.size:
+        blank[rows] = [not any(str(c).strip() for c in cells) for cells in frame.iloc[rows].to_numpy(dtype=object)]
+    return blank
 
 
 def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str) -> DriveCycle:
@@ -631,14 +669,14 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
     for col in frame.columns:
         key = str(col).strip().lower()
         if key in columns:
-            raise InvalidInputError(f"{label}: column '{key}' appears more than once")
+            raise InvalidInputError(f"{label}: column '{printable(key)}' appears more than once")
         columns[key] = col
     known = (TIME_COLUMN, *SPEED_COLUMNS, *GRADE_COLUMNS)
     for key in columns:
         m = re.fullmatch(r"(.+)\.\d+", key)  # pandas renames a repeated header 'x' to 'x.1'
         if m and m.group(1) in known and m.group(1) in columns:
             raise InvalidInputError(f"{label}: column '{m.group(1)}' appears more than once")
-    found = ", ".join(str(c) for c in frame.columns)
+    found = printable(", ".join(str(c) for c in frame.columns), 300)
 
     if TIME_COLUMN not in columns:
         raise InvalidInputError(
@@ -655,11 +693,7 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
             f"{label} has more than one grade column ({', '.join(grade_cols)}); give only one of {', '.join(GRADE_COLUMNS)}"
         )
 
-    # Rows whose cells are all blank (blank lines) are skipped; the index keeps the line numbers.
-    blank = np.ones(len(frame), dtype=bool)
-    for col in frame.columns:
-        blank &= frame[col].astype(str).str.strip().to_numpy() == ""
-    frame = frame.loc[~blank]
+    frame = frame.loc[~_blank_rows(frame, columns[TIME_COLUMN])]
     if len(frame) == 0:
         raise InvalidInputError(f"{label} has a header but no data rows")
     if len(frame) < 2:
@@ -670,7 +704,8 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
     grade_raw = _numbers(frame, columns[grade_cols[0]], label) if grade_cols else None
     idx = frame.index.to_numpy()
 
-    step = np.diff(time)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow to inf is reported by DriveCycle
+        step = np.diff(time)
     if not (step > 0).all():
         i = int(np.argmax(~(step > 0)))
         what = "repeats" if time[i + 1] == time[i] else "is before"
@@ -682,8 +717,9 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
     main = speed_cols[0]
     speed = speeds[main]
     for other in speed_cols[1:]:
-        diff = np.abs(speeds[other] - speed)
-        bad = diff > _SPEED_AGREE_ATOL + _SPEED_AGREE_RTOL * np.maximum(speed, speeds[other])
+        with np.errstate(over="ignore", invalid="ignore"):
+            diff = np.abs(speeds[other] - speed)
+        bad = ~(diff <= _SPEED_AGREE_ATOL + _SPEED_AGREE_RTOL * np.maximum(np.abs(speed), np.abs(speeds[other])))
         if bad.any():
             i = int(np.argmax(bad))
             raise InvalidInputError(
@@ -694,6 +730,7 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
         i = int(np.argmax(speed < 0))
         raise InvalidInputError(f"{label}: negative speed {_speed_text(main, speed[i])} in column '{main}' at {_where(idx[i])}")
 
+    grade = None
     if grade_raw is None:
         grade = np.zeros(time.size)
     elif grade_cols[0] == "grade":
@@ -706,10 +743,13 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
                 f"{label}: grade_rad {grade_raw[i]:g} at {_where(idx[i])} is not between -pi/2 and pi/2"
             )
         grade = grade_raw
-    else:
-        grade = _grade_from_elevation(time, speed, grade_raw)
-
-    return DriveCycle(name=name, time_s=time, speed_m_per_s=speed, grade_rad=grade, source=source)
+    try:
+        if grade_cols and grade_cols[0] == "elevation_m":
+            DriveCycle(name=name, time_s=time, speed_m_per_s=speed, source=source)  # time and distance first
+            grade = _grade_from_elevation(time, speed, grade_raw)
+        return DriveCycle(name=name, time_s=time, speed_m_per_s=speed, grade_rad=grade, source=source)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{label}: {exc}") from None
 
 
 def _parse_cycle(handle: Any, *, label: str, name: str, source: str) -> DriveCycle:
@@ -740,8 +780,11 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None) -> Dri
     InvalidInputError
         A one-line message naming the file and the column or row: the file is missing,
         unreadable, empty or not CSV; the time or speed column is missing; two speed columns
-        disagree; a cell is empty, NaN or not a number; the time does not increase; a speed is
-        negative; more than one grade column is given.
+        disagree; a cell is empty, NaN, infinite or not a plain decimal number (ASCII digits with
+        an optional sign, point and exponent, such as ``12.5`` or ``1e-3``: ``1_000``, non-ASCII
+        digits and ``infinity`` are refused); the time does not increase; a speed is negative;
+        more than one grade column is given; the time span or the distance is too large to
+        compute with (it overflows).
     """
     p = Path(os.fspath(path))
     label = f"cycle file '{p}'"
@@ -758,7 +801,8 @@ def write_cycle_csv(cycle: DriveCycle, path: str | os.PathLike[str], overwrite: 
     """Write ``cycle`` as CSV (time_s, speed_m_per_s, speed_kmh, grade_rad) and return the path.
 
     Values are written with full precision, so :func:`read_cycle_csv` gives back the same
-    samples. An existing file is kept (:class:`InvalidInputError`) unless ``overwrite`` is true.
+    samples. An existing file is kept (:class:`InvalidInputError`) unless ``overwrite`` is true;
+    then it is replaced atomically (a temporary file in the same folder, renamed into place).
     """
     if not isinstance(cycle, DriveCycle):
         raise InvalidInputError(f"write_cycle_csv needs a DriveCycle, got {type(cycle).__name__}")
@@ -767,9 +811,17 @@ def write_cycle_csv(cycle: DriveCycle, path: str | os.PathLike[str], overwrite: 
         raise InvalidInputError(f"cannot write cycle file '{p}': it is a directory")
     if p.exists() and not overwrite:
         raise InvalidInputError(f"cycle file '{p}' already exists; pass overwrite=True to replace it")
+    def write(fh) -> None:
+        cycle.to_frame().to_csv(fh, index=False)
+
     try:
-        with open(p, "w" if overwrite else "x", newline="", encoding="utf-8") as fh:
-            cycle.to_frame().to_csv(fh, index=False)
+        if overwrite:  # through a temporary file renamed into place: an interrupted write keeps the old file
+            from .io import atomic_write
+
+            atomic_write(p, write, overwrite=True)
+        else:
+            with open(p, "x", newline="", encoding="utf-8") as fh:
+                write(fh)
     except FileExistsError:
         raise InvalidInputError(f"cycle file '{p}' already exists; pass overwrite=True to replace it") from None
     except OSError as exc:

@@ -30,6 +30,8 @@ __all__ = [
     "check_scalar",
     "as_finite_array",
     "suggest",
+    "describe_value",
+    "printable",
 ]
 
 
@@ -87,11 +89,48 @@ def integer(*, description: str = "", ge: int | None = None, le: int | None = No
     return dataclasses.field(default=default, metadata={"tractive_int": {"description": description, "ge": ge, "le": le}})
 
 
+def describe_value(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` for a message: one line, at most ``limit`` characters, and never raising (an
+    integer too long to convert to text, or a structure nested too deeply, is named by its type)."""
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError):
+        text = f"<{type(value).__name__} too large to show>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def printable(text: Any, limit: int = 80) -> str:
+    """``text`` (a key or column name read from a file) for a message: control and other
+    non-printable characters escaped (so the message stays on one line), at most ``limit`` characters."""
+    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text)[: limit + 1])
+    return s if len(s) <= limit else s[: limit - 3] + "..."
+
+
+def _integer_text(v: int) -> str:
+    return str(v) if v.bit_length() <= 128 else f"an integer of about {int(v.bit_length() * math.log10(2))} digits"
+
+
+def _non_number(value: Any, ndim: int) -> Any:
+    """The first element of a list-like table that is a string or a boolean (not a number), else None."""
+    rows = [value] if ndim == 1 else [r for r in value if isinstance(r, (list, tuple))]
+    for row in rows:
+        if isinstance(row, (list, tuple)):
+            for x in row:
+                if isinstance(x, (str, bytes, bool, np.bool_)):
+                    return x
+    return None
+
+
 def check_table(name: str, value: Any, meta: dict) -> tuple:
     """Check a table field's value against its declaration and return it as a tuple."""
     unit = meta["unit"]
     if isinstance(value, (str, bytes)) or value is None:
-        raise InvalidInputError(f"{name} must be a list of numbers [{unit or '-'}], got {value!r:.80}")
+        raise InvalidInputError(f"{name} must be a list of numbers [{unit or '-'}], got {describe_value(value)}")
+    if isinstance(value, (list, tuple)):
+        bad = _non_number(value, meta["ndim"])
+        if bad is not None:
+            raise InvalidInputError(f"{name} must be a list of numbers [{unit or '-'}], got {describe_value(bad, 40)} "
+                                    f"in {describe_value(value)}")
     arr = as_finite_array(name, value, unit, ndim=meta["ndim"], min_size=meta["min_size"])
     if meta["ndim"] == 2 and min(arr.shape) < 1:
         raise InvalidInputError(f"{name} must not be empty")
@@ -123,10 +162,11 @@ def check_integer(name: str, value: Any, meta: dict) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) and not (
         isinstance(value, float) and value.is_integer()
     ):
-        raise InvalidInputError(f"{name} must be a whole number, got {value!r}")
+        raise InvalidInputError(f"{name} must be a whole number, got {describe_value(value)}")
     v = int(value)
     if (meta["ge"] is not None and v < meta["ge"]) or (meta["le"] is not None and v > meta["le"]):
-        raise InvalidInputError(f"{name} = {v} is out of range; allowed: {describe_range(ge=meta['ge'], le=meta['le'])}")
+        raise InvalidInputError(f"{name} = {_integer_text(v)} is out of range; "
+                                f"allowed: {describe_range(ge=meta['ge'], le=meta['le'])}")
     return v
 
 
@@ -157,8 +197,11 @@ def check_scalar(name: str, value: Any, unit: str = "", *, gt=None, ge=None, lt=
     allowed = describe_range(gt, ge, lt, le, unit)
     u = f" {unit}" if unit else ""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidInputError(f"{name} must be a number ({allowed}), got {value!r}")
-    v = float(value)
+        raise InvalidInputError(f"{name} must be a number ({allowed}), got {describe_value(value)}")
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond the range of a float
+        raise InvalidInputError(f"{name} = {_integer_text(int(value))} is too large; allowed: {allowed}") from None
     if not math.isfinite(v):
         raise InvalidInputError(f"{name} = {v}{u} is not finite; allowed: {allowed}")
     if (
@@ -183,7 +226,10 @@ def as_finite_array(name: str, values: Any, unit: str = "", *, ndim: int = 1, mi
     try:
         arr = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
-        raise InvalidInputError(f"{name} must be numeric [{unit or '-'}], got {values!r:.80}") from None
+        raise InvalidInputError(f"{name} must be numeric [{unit or '-'}], got {describe_value(values)}") from None
+    except OverflowError:  # an integer beyond the range of a float
+        raise InvalidInputError(f"{name} holds an integer too large for a number [{unit or '-'}]: "
+                                f"{describe_value(values)}") from None
     if arr.ndim != ndim:
         raise InvalidInputError(f"{name} must be a {ndim}-dimensional array, got shape {arr.shape}")
     if arr.size < min_size:
@@ -199,7 +245,7 @@ def as_finite_array(name: str, values: Any, unit: str = "", *, ndim: int = 1, mi
 def suggest(word: str, choices) -> str:
     """Return ``" (did you mean 'x'?)"`` for the closest of ``choices``, or ``""``."""
     close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    return f" (did you mean '{printable(close[0])}'?)" if close else ""
 
 
 class Validated:
@@ -260,7 +306,7 @@ def from_mapping(cls, data: Mapping[str, Any], *, where: str = ""):
     for key in data:
         if key not in names:
             raise InvalidInputError(
-                f"unknown key '{label}{key}'{suggest(key, names)}; valid keys: {', '.join(names)}"
+                f"unknown key '{printable(label + str(key))}'{suggest(key, names)}; valid keys: {', '.join(names)}"
             )
     missing = [
         f.name
