@@ -162,7 +162,9 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
     first = {"battery_voltage_v": emf0, "battery_emf_v": emf0, "soc": soc0}
     for c, value in first.items():
         block[0, names.index(c)] = value
-    ts = pd.DataFrame(block, columns=list(names), copy=False)
+    # column labels as a plain object index: pandas would otherwise build an Arrow string index for
+    # each run, which costs more than the rest of the table
+    ts = pd.DataFrame(block, columns=pd.Index(list(names), dtype=object), copy=False)
     p_shaft = col["motor_shaft_power_w"]
     codes = np.full(n, 2, dtype=np.int8)  # idle
     codes[1:][p_shaft > 0.0] = 0
