@@ -54,9 +54,10 @@ from typing import Any
 
 import numpy as np
 
-from .cycles import DriveCycle, _cycle_from_table, _numbers, _read_table, _where
+from .cycles import DriveCycle, _cycle_from_table, _numbers, _read_only, _read_table, _vector, _where
 from .errors import InfeasibleDemandError, InvalidInputError
 from .validation import as_finite_array, check_scalar, suggest
+from .validation import printable as _printable
 from .vehicle import Vehicle, vehicle_from_dict
 
 __all__ = [
@@ -203,33 +204,6 @@ class MeasuredRun:
     def __repr__(self) -> str:
         return (f"MeasuredRun(name={self.name!r}, n_samples={self.time_s.size}, duration_s={self.duration_s:g}, "
                 f"distance_m={self.distance_m:.6g}, energy_j={self.energy_j:.6g})")
-
-
-def _printable(text: str) -> str:
-    """``text`` with control characters escaped, so that a message stays on one line."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
-
-
-def _read_only(values) -> np.ndarray:
-    out = np.array(values, dtype=float, copy=True)
-    out.flags.writeable = False
-    return out
-
-
-def _vector(label: str, values: Any, unit: str, n: int, time: np.ndarray) -> np.ndarray:
-    try:
-        raw = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{label} must be numeric [{unit}], got {values!r:.80}") from None
-    if raw.ndim != 1:
-        raise InvalidInputError(f"{label} must be a 1-dimensional array, got shape {raw.shape}")
-    if raw.size != n:
-        raise InvalidInputError(f"{label} has {raw.size} values but time_s has {n}; they must have equal lengths")
-    bad = ~np.isfinite(raw)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise InvalidInputError(f"{label} is not finite ({raw[i]}) at t = {time[i]:g} s (index {i})")
-    return raw
 
 
 def _check_current_sign(current_sign: Any) -> str:

@@ -42,7 +42,8 @@ class _Group(click.Group):
         except Exception as exc:  # noqa: BLE001 - the last line of defence of the command line
             if debug:
                 traceback.print_exc()
-            click.echo(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)", err=True)
+            hint = "" if debug else " (run with --debug for the traceback)"
+            click.echo(f"internal error: {type(exc).__name__}: {exc}{hint}", err=True)
             ctx.exit(EXIT_INTERNAL_ERROR)
 
 

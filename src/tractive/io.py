@@ -62,7 +62,7 @@ def atomic_write(path, write, *, overwrite: bool = False, mode: str = "w") -> Pa
     except OSError as exc:
         raise InvalidInputError(f"cannot write to {path.parent}: {exc.strerror or exc}") from None
     try:
-        with os.fdopen(fd, mode, **({"newline": ""} if "b" not in mode else {})) as fh:
+        with os.fdopen(fd, mode, **({"newline": "", "encoding": "utf-8"} if "b" not in mode else {})) as fh:
             write(fh)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the user's usual mode
         os.replace(tmp, path)
