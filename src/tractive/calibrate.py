@@ -54,7 +54,8 @@ from typing import Any
 
 import numpy as np
 
-from .cycles import DriveCycle, _cycle_from_table, _numbers, _read_only, _read_table, _vector, _where
+from .cycles import (DriveCycle, _check_input_file, _cycle_from_table, _numbers, _read_only, _read_table, _vector,
+                     _where)
 from .errors import InfeasibleDemandError, InvalidInputError
 from .validation import as_finite_array, check_scalar, suggest
 from .validation import printable as _printable
@@ -242,10 +243,7 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
     sign = _check_current_sign(current_sign)
     p = Path(os.fspath(path))
     label = f"measured file '{_printable(str(p))}'"
-    if not p.exists():
-        raise InvalidInputError(f"{label} not found")
-    if p.is_dir():
-        raise InvalidInputError(f"{label} is a directory, not a CSV file")
+    _check_input_file(p, label)
     frame = _read_table(p, label)
     columns = {str(c).strip().lower(): c for c in frame.columns}
     shown = [_printable(str(c)) for c in frame.columns]

@@ -757,6 +757,14 @@ def _parse_cycle(handle: Any, *, label: str, name: str, source: str) -> DriveCyc
     return _cycle_from_table(_read_table(handle, label), label=label, name=name, source=source)
 
 
+def _check_input_file(p: Path, label: str) -> None:
+    """Refuse a path that does not exist or is a folder, naming it."""
+    if not p.exists():
+        raise InvalidInputError(f"{label} not found")
+    if p.is_dir():
+        raise InvalidInputError(f"{label} is a directory, not a CSV file")
+
+
 def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None) -> DriveCycle:
     """Read a speed trace from a CSV file.
 
@@ -788,10 +796,7 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None) -> Dri
     """
     p = Path(os.fspath(path))
     label = f"cycle file '{p}'"
-    if not p.exists():
-        raise InvalidInputError(f"{label} not found")
-    if p.is_dir():
-        raise InvalidInputError(f"{label} is a directory, not a CSV file")
+    _check_input_file(p, label)
     if name is None:
         name = p.stem
     return _parse_cycle(p, label=label, name=name, source=str(p))
