@@ -1,0 +1,51 @@
+"""The compiled kernel against the component functions it restates (roadload, motor, battery)."""
+
+import numpy as np
+import pytest
+
+from tractive import battery as bat
+from tractive import motor as mot
+from tractive.cycles import load_cycle
+from tractive.presets import load_vehicle
+from tractive.roadload import interval_energy_terms_j
+from tractive.simulate import simulate
+
+MAP_MOTOR = {"type": "speed_torque_map", "max_power_w": 150e3, "max_torque_n_m": 360.0, "max_speed_rad_per_s": 1466.0,
+             "map_speed_rad_per_s": [0, 300, 800, 1466], "map_torque_n_m": [0, 90, 180, 360],
+             "map_efficiency": [[0.70, 0.80, 0.82, 0.80], [0.85, 0.93, 0.94, 0.92],
+                                [0.86, 0.95, 0.95, 0.93], [0.84, 0.93, 0.93, 0.90]]}
+
+
+@pytest.mark.parametrize("motor", [None, MAP_MOTOR])
+def test_kernel_steps_equal_the_component_functions(motor):
+    vehicle = load_vehicle("chevrolet_bolt_2017")
+    if motor is not None:
+        vehicle = vehicle.replace(motor=motor)
+    cycle = load_cycle("wltc_class3b")
+    ts = simulate(vehicle, cycle).timeseries.iloc[1:]
+    t, v = cycle.time_s, cycle.speed_m_per_s
+    h = np.diff(t)
+    rl = vehicle.road_load_coefficients
+    terms = interval_energy_terms_j(
+        v[:-1], v[1:], h, inertial_mass_kg=vehicle.body.inertial_mass_kg, mass_kg=vehicle.body.mass_kg,
+        drag_area_m2=rl["drag_area_m2"], rolling_resistance_coefficient=rl["cr0"],
+        rolling_resistance_speed_coefficient_s_per_m=rl["cr1"], air_density_kg_per_m3=rl["air_density_kg_per_m3"],
+        grade_rad=0.0, gravity_m_per_s2=vehicle.ambient.gravity_m_per_s2)
+    np.testing.assert_allclose(ts["aero_power_w"], terms.aero_j / h, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(ts["rolling_power_w"], terms.rolling_j / h, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(ts["inertia_power_w"], terms.inertia_j / h, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(ts["wheel_power_w"], terms.total_j / h, rtol=1e-12, atol=1e-9)
+    # motor: electrical power of the kernel's operating points by tractive.motor
+    w, tq = ts["motor_speed_rad_per_s"].to_numpy(), ts["motor_torque_n_m"].to_numpy()
+    expected = mot.electrical_power_w(vehicle.motor, w, tq)
+    np.testing.assert_allclose(ts["motor_electrical_power_w"], expected, rtol=1e-12, atol=1e-6)
+    # battery: the current that delivers the terminal power at the step's EMF and resistance
+    emf = ts["battery_emf_v"].to_numpy()
+    res = (emf - ts["battery_voltage_v"].to_numpy()) / np.where(ts["battery_current_a"] == 0, 1.0, ts["battery_current_a"])
+    res = np.where(ts["battery_current_a"] == 0, vehicle.battery.resistance_at(0.5), res)
+    current = bat.current_for_power_a(ts["battery_power_w"].to_numpy(), emf, res)
+    np.testing.assert_allclose(ts["battery_current_a"], current, rtol=1e-9, atol=1e-9)
+    # and the EMF is the OCV table at the step's mid-step SOC
+    soc = ts["soc"].to_numpy()
+    soc_mid = soc + 0.5 * ts["battery_current_a"].to_numpy() * h / (vehicle.battery.capacity_ah * 3600.0)
+    np.testing.assert_allclose(emf, vehicle.battery.emf_at(soc_mid), rtol=1e-10)
