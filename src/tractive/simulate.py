@@ -48,6 +48,8 @@ __all__ = ["simulate", "ON_LIMIT_CHOICES", "check_run_arguments", "raise_for_ker
 
 ON_LIMIT_CHOICES = ("error", "continue")
 
+_MODE_DTYPE = pd.CategoricalDtype(["motoring", "regenerating", "idle"])
+
 _LIMIT_UNITS = {"motor power": ("kW", 1e-3), "motor torque": ("N m", 1.0), "motor speed": ("rad/s", 1.0),
                 "battery power": ("kW", 1e-3)}
 
@@ -169,7 +171,7 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
     codes = np.full(n, 2, dtype=np.int8)  # idle
     codes[1:][p_shaft > 0.0] = 0
     codes[1:][p_shaft < 0.0] = 1
-    ts["mode"] = pd.Categorical.from_codes(codes, categories=["motoring", "regenerating", "idle"])
+    ts["mode"] = pd.Categorical.from_codes(codes, dtype=_MODE_DTYPE)
     miss = np.zeros(n, dtype=bool)
     miss[1:] = (v_cycle[1:] - v[1:]) > engine._MISS_TOLERANCE_M_PER_S
     ts["trace_miss"] = miss
