@@ -61,14 +61,12 @@ except ImportError:  # pragma: no cover - an older checkout
     read_measured_csv = None
 
 # ------------------------------------------------------------------------------------------------
-# >>> SWEEP SPECIFICATION LOADER: NOT YET IN THE PACKAGE <<<
-# When a sweep-specification loader exists, set SWEEP_LOADER to it (a callable taking a path and
-# returning the parsed specification or raising TractiveError), give SWEEP_SEEDS some valid
-# specification files (bytes) and add a check of its invariants in _check_sweep. The target
-# "sweep_spec" is then fuzzed like the others (it is listed as "not available" until then).
-SWEEP_LOADER: Callable[[Path], Any] | None = None
+# Sweep specifications: the loader, and the example spec of the project as the seed.
+from tractive.sweep import SweepSpec, read_sweep_spec  # noqa: E402
+
+SWEEP_LOADER: Callable[[Path], Any] | None = read_sweep_spec
 SWEEP_SUFFIX = ".toml"
-SWEEP_SEEDS: list[bytes] = []
+SWEEP_SEEDS: list[bytes] = [(Path(__file__).resolve().parents[1] / "examples" / "sweep_capacity_mass.toml").read_bytes()]
 # ------------------------------------------------------------------------------------------------
 
 #: A load slower than this (seconds) is a failure (a hang or a pathological slow path).
@@ -820,8 +818,12 @@ def check_vehicle(vehicle: Any, data: bytes) -> None:
             _expect(_same_value(got, given), f"{section}.{key} = {given!r:.60} in the file but {got!r:.60} loaded")
 
 
-def _check_sweep(spec: Any, data: bytes) -> None:  # pragma: no cover - no sweep loader yet
-    _expect(spec is not None, "the sweep loader returned None")
+def _check_sweep(spec: Any, data: bytes) -> None:
+    _expect(isinstance(spec, SweepSpec), f"the sweep loader returned {type(spec).__name__}")
+    design = spec.design()
+    _expect(len(design) == spec.n_variants, f"design has {len(design)} rows, spec says {spec.n_variants}")
+    values = design.to_numpy(dtype=float)
+    _expect(bool(np.all(np.isfinite(values))), "design holds a non-finite value")
 
 
 # ================================================================================================

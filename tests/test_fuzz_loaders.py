@@ -106,16 +106,6 @@ def test_mutated_files(campaign, target_name, which, kind, rnd):
     assert_ok(campaign.case(target, kind, seeds[which % len(seeds)], rnd))
 
 
-def test_sweep_specification_loader_is_not_there_yet():
-    # >>> SWEEP SPECIFICATION LOADER: fuzz target placeholder <<<
-    # tractive has no sweep-specification loader yet. When it has one, register it in
-    # scripts/fuzz_long.py (SWEEP_LOADER, SWEEP_SEEDS, _check_sweep): the parametrized campaign
-    # above then fuzzes it, and this test fails as a reminder to delete it.
-    if F.SWEEP_LOADER is None:
-        pytest.skip("no sweep-specification loader in tractive yet (placeholder in scripts/fuzz_long.py)")
-    pytest.fail("a sweep loader is registered: remove this placeholder test")
-
-
 # --------------------------------------------------------------------------------------------------
 # (a) random bytes and text, and random files from each format's vocabulary
 # --------------------------------------------------------------------------------------------------

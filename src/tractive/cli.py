@@ -307,6 +307,65 @@ def vehicle_schema_cmd():
     click.echo(json.dumps(vehicle_json_schema(), indent=2))
 
 
+@cli.command("sweep")
+@click.argument("spec_path", metavar="SPEC", type=click.Path(dir_okay=False))
+@click.option("--out", required=True, type=click.Path(file_okay=False),
+              help="Folder for sweep.json and part-NNNNN.parquet (one file per chunk).")
+@click.option("--scheduler", default=None, help="dask.distributed scheduler address (tcp://host:port); default: local.")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Local worker processes (1: in this process; the compiled kernel already uses every core).")
+@click.option("--no-resume", is_flag=True, help="Do not keep the chunks a previous run of this sweep finished.")
+@click.option("--force", is_flag=True, help="Replace what the folder holds (another sweep, or this one with --no-resume).")
+@click.option("--quiet", is_flag=True, help="No progress line on stderr.")
+@click.option("--report", "with_report", is_flag=True, help="Write the report (tables and figures) afterwards.")
+def sweep_run_cmd(spec_path, out, scheduler, workers, no_resume, force, quiet, with_report):
+    """Run the parameter sweep of SPEC (TOML: grid or Monte Carlo, see docs/sweeps.md) into --out, in
+    chunks, locally or on a Dask cluster; an interrupted run resumes where it stopped."""
+    from .sweep import read_sweep_spec, run_sweep
+
+    spec = read_sweep_spec(spec_path)
+    table = run_sweep(spec, out, scheduler=scheduler, progress=not quiet, resume=not no_resume, overwrite=force,
+                      workers=workers)
+    click.echo(f"{spec.name}: {spec.n_variants} variants x {len(spec.cycles)} cycles = {len(table)} rows "
+               f"in {spec.n_chunks} chunks -> {out}")
+    ok = table["consumption_wh_per_km"]
+    click.echo(f"  consumption {ok.min():.1f} to {ok.max():.1f} Wh/km; status: "
+               + ", ".join(f"{k} {v}" for k, v in table["status"].value_counts().items()))
+    if with_report:
+        from .sweep_report import sweep_report
+
+        written = sweep_report(out, overwrite=force)["files"]
+        click.echo(f"wrote {len(written)} report files to {out}/report")
+
+
+@cli.command("sweep-report")
+@click.argument("out", metavar="FOLDER", type=click.Path(file_okay=False, exists=True))
+@click.option("--no-figures", is_flag=True, help="Tables only.")
+@click.option("--force", is_flag=True, help="Replace an existing report.")
+def sweep_report_cmd(out, no_figures, force):
+    """Tables and figures of a finished sweep FOLDER, into FOLDER/report."""
+    from .sweep_report import sweep_report
+
+    written = sweep_report(out, figures=not no_figures, overwrite=force)["files"]
+    click.echo(f"wrote {len(written)} files to {out}/report")
+
+
+@cli.command("sweep-design")
+@click.argument("spec_path", metavar="SPEC", type=click.Path(dir_okay=False))
+@click.option("--out", type=click.Path(dir_okay=False), default=None, help="CSV file of the design (default: stdout).")
+def sweep_design_cmd(spec_path, out):
+    """Check SPEC and print its design: one row per variant, one column per parameter."""
+    from .sweep import read_sweep_spec
+
+    design = read_sweep_spec(spec_path).design()
+    if out is None:
+        click.echo(design.to_csv(index_label="variant", float_format="%.10g"), nl=False)
+    else:
+        from .io import atomic_write
+
+        atomic_write(out, lambda fh: design.to_csv(fh, index_label="variant", float_format="%.10g"))
+
+
 def main(argv=None) -> int:
     """Entry point of the ``tractive`` command; returns the exit status."""
     args = list(sys.argv[1:] if argv is None else argv)

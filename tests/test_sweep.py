@@ -1,0 +1,407 @@
+import itertools
+import json
+import os
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tractive.batch import simulate_batch
+from tractive.errors import InvalidInputError
+from tractive.sweep import MANIFEST, read_sweep_spec, read_sweep_table, run_sweep, sweep_spec_from_dict
+
+pytest.importorskip("pyarrow")
+
+GRID = """
+name = "capacity x mass"
+vehicle = "chevrolet_bolt_2017"
+cycles = ["hwfet", "udds"]
+chunk_size = 4
+[grid]
+"battery.capacity_ah" = [120, 160, 200]
+"body.mass_kg" = { start = 1500, stop = 2100, num = 4 }
+"""
+
+MC = """
+vehicle = "chevrolet_bolt_2017"
+cycles = ["hwfet"]
+[monte_carlo]
+samples = 64
+seed = 1
+method = "{method}"
+[monte_carlo.parameters]
+"body.mass_kg" = {{ distribution = "uniform", low = 1500, high = 2100 }}
+"body.drag_coefficient" = {{ distribution = "normal", mean = 0.29, std = 0.01 }}
+"auxiliary.power_w" = {{ distribution = "truncated_normal", mean = 300, std = 200, low = 0, high = 600 }}
+"battery.capacity_ah" = {{ distribution = "triangular", low = 120, mode = 150, high = 200 }}
+"transmission.gear_ratio" = {{ distribution = "lognormal", median = 7.05, sigma = 0.05 }}
+"""
+
+
+def write(tmp_path, text, name="spec.toml"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def spec_of(tmp_path, text):
+    return read_sweep_spec(write(tmp_path, text))
+
+
+def batch_table(spec):
+    design = spec.design()
+    return simulate_batch(spec.vehicle, list(spec.cycles), {k: design[k].to_numpy() for k in design}).table
+
+
+# -- the specification ------------------------------------------------------------------------------
+
+def test_grid_design_is_the_cartesian_product(tmp_path):
+    spec = spec_of(tmp_path, GRID)
+    design = spec.design()
+    masses = np.linspace(1500, 2100, 4)
+    expected = list(itertools.product([120.0, 160.0, 200.0], masses))
+    assert list(design.columns) == ["battery.capacity_ah", "body.mass_kg"]
+    assert [tuple(r) for r in design.itertuples(index=False)] == expected
+    assert spec.n_variants == 12 and spec.n_chunks == 3
+    assert [c.name for c in spec.cycles] == ["hwfet", "udds"]
+    assert spec.to_dict()["grid"]["body.mass_kg"] == list(masses)
+
+
+def test_step_ranges_and_relative_paths(tmp_path):
+    (tmp_path / "sub").mkdir()
+    from tractive.cycles import load_cycle, write_cycle_csv
+
+    write_cycle_csv(load_cycle("wltc_class3b:low"), tmp_path / "sub" / "mine.csv")
+    text = GRID.replace('cycles = ["hwfet", "udds"]', 'cycles = ["mine.csv"]').replace(
+        "num = 4", "step = 200")
+    spec = read_sweep_spec(write(tmp_path / "sub", text))
+    assert spec.cycles[0].name == "mine"
+    assert list(spec.design()["body.mass_kg"].unique()) == [1500.0, 1700.0, 1900.0, 2100.0]
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t + 'chunk_sise = 3\n', "unknown key 'chunk_sise' (did you mean 'chunk_size'?)"),
+    (lambda t: t.replace("[grid]", "[monte_carlo]\nsamples = 4\n[grid]"), "not both"),
+    (lambda t: t.split("[grid]")[0], "neither is given"),
+    (lambda t: t.replace('"body.mass_kg"', '"body.mass_kilo"'),
+     "'body.mass_kilo' cannot be varied (did you mean 'body.mass_kg'?)"),
+    (lambda t: t.replace("[120, 160, 200]", "[]"), "grid.battery.capacity_ah is an empty list"),
+    (lambda t: t.replace("[120, 160, 200]", "[120, 120]"), "repeats a value"),
+    (lambda t: t.replace("[120, 160, 200]", '"120"'), "must be a list of numbers or a range table"),
+    (lambda t: t.replace("[120, 160, 200]", "[120, true]"), "capacity_ah[1] must be a finite number"),
+    (lambda t: t.replace("stop = 2100", "stop = 1500"), "start and stop are equal"),
+    (lambda t: t.replace("num = 4", "num = 0"), "num = 0 must be >= 1"),
+    (lambda t: t.replace("num = 4", "num = 4, step = 1"), "must be a list or {start, stop, num}"),
+    (lambda t: t.replace("num = 4", "step = -100"), "step -100 does not lead from 1500 to 2100"),
+    (lambda t: t.replace("num = 4", "nums = 4"), "unknown key of grid.body.mass_kg 'nums'"),
+    (lambda t: t.replace("[120, 160, 200]", "[120, -5]"), "grid.battery.capacity_ah: battery.capacity_ah = -5"),
+    (lambda t: t.replace("chunk_size = 4", "chunk_size = 0"), "chunk_size must be a whole number >= 1"),
+    (lambda t: t.replace('"hwfet", "udds"', '"hwfet", "hwfet"'), "'hwfet' is given twice"),
+    (lambda t: t.replace('"hwfet", "udds"', '"hwfett"'), "unknown drive cycle 'hwfett'"),
+    (lambda t: t.replace('cycles = ["hwfet", "udds"]', ""), "cycles is missing"),
+    (lambda t: t.replace("chevrolet_bolt_2017", "chevrolet_bolt_2071"), "vehicle: unknown vehicle preset"),
+    (lambda t: t + "on_limit = 'stop'\n", "on_limit must be 'continue' or 'error'"),
+    (lambda t: t + "= = =\n", "not valid TOML"),
+    (lambda t: t + "x = " + "[" * 2000 + "]" * 2000 + "\n", "nested too deeply"),
+    (lambda t: t.replace("[120, 160, 200]", "[120, 1" + "0" * 400 + "]"), "capacity_ah[1] must be a finite number"),
+    (lambda t: t.replace("num = 4", "num = 10_000_000_000"), "is too many; a sweep holds at most 50,000,000"),
+    (lambda t: t.replace("num = 4", "step = 1e-300"), "gives too many values"),
+    (lambda t: t.replace("start = 1500, stop = 2100", "start = -1e308, stop = 1e308"), "body.mass_kg = "),
+    (lambda t: t.replace("[120, 160, 200]", "{ start = 1, stop = 1e4, num = 10000 }").replace("num = 4", "num = 10000"),
+     "[grid] holds 1e+08 variants; a sweep holds at most 50,000,000"),
+    (lambda t: t.replace("chevrolet_bolt_2017", "x" * 5000), "vehicle: "),
+    (lambda t: t.replace('"hwfet", "udds"', '"' + "y" * 5000 + '"'), "cycles: "),
+])
+def test_grid_errors(tmp_path, edit, message):
+    text = edit(GRID)
+    if "on_limit" in text:  # keys after [grid] would land in the table: put it on top
+        text = "on_limit = 'stop'\n" + text.replace("on_limit = 'stop'\n", "")
+    if "chunk_sise" in text:
+        text = "chunk_sise = 3\n" + text.replace("chunk_sise = 3\n", "")
+    with pytest.raises(InvalidInputError) as info:
+        spec_of(tmp_path, text)
+    text = str(info.value)
+    assert message in text and "\n" not in text and text.startswith("sweep spec '")
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace('"sobol"', '"sobolev"'), "unknown monte_carlo.method 'sobolev' (did you mean 'sobol'?)"),
+    (lambda t: t.replace("samples = 64", "samples = 0"), "monte_carlo.samples must be a whole number >= 1"),
+    (lambda t: t.replace("samples = 64", "samples = -3"), "monte_carlo.samples must be a whole number >= 1"),
+    (lambda t: t.replace("samples = 64", "samples = 100"), "Sobol sampling needs a power of 2 (64 or 128)"),
+    (lambda t: t.replace("samples = 64\n", ""), "needs samples"),
+    (lambda t: t.replace("seed = 1", "seed = -1"), "monte_carlo.seed must be a whole number from 0"),
+    (lambda t: t.replace("samples = 64", "samples = 1_000_000_000_000"), "is too many"),
+    (lambda t: t.replace("seed = 1", "sed = 1"), "unknown key of [monte_carlo] 'sed' (did you mean 'seed'?)"),
+    (lambda t: t.replace('"uniform"', '"uniformly"'), "unknown distribution 'uniformly' (did you mean 'uniform'?)"),
+    (lambda t: t.replace("std = 0.01", "sd = 0.01"), "unknown key of monte_carlo.parameters.body.drag_coefficient"),
+    (lambda t: t.replace("mean = 0.29, std = 0.01", "mean = 0.29"), "missing std"),
+    (lambda t: t.replace("std = 0.01", "std = 0"), "std = 0 must be > 0"),
+    (lambda t: t.replace("low = 1500, high = 2100", "low = 2100, high = 1500"), "low (2100) must be below high"),
+    (lambda t: t.replace("mode = 150", "mode = 250"), "mode (250) must lie between low and high"),
+    (lambda t: t.replace('"body.drag_coefficient" = {', '"body.drag_coefficient" = 3 #'), "must be a table"),
+    (lambda t: t.replace("mean = 0.29, std = 0.01", "mean = 0.29, std = 0.2"),
+     "monte_carlo: body.drag_coefficient = "),
+    (lambda t: t.split("[monte_carlo.parameters]")[0], "must give at least one parameter"),
+    (lambda t: t.replace("std = 0.01", "std = 1e308"), "body.drag_coefficient = "),
+    (lambda t: t.replace("low = 1500, high = 2100", "low = -1e308, high = 1e308"), "body.mass_kg = "),
+])
+def test_monte_carlo_errors(tmp_path, edit, message):
+    with pytest.raises(InvalidInputError) as info:
+        spec_of(tmp_path, edit(MC.format(method="sobol")))
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_byte_order_mark_is_accepted_and_bad_utf8_refused(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + GRID.encode())
+    assert read_sweep_spec(path) == spec_of(tmp_path, GRID)
+    path.write_bytes(GRID.encode() + b"# \xff\n")
+    with pytest.raises(InvalidInputError, match="not UTF-8 text"):
+        read_sweep_spec(path)
+
+
+def test_missing_file_and_not_a_table(tmp_path):
+    with pytest.raises(InvalidInputError, match="cannot be read"):
+        read_sweep_spec(tmp_path / "nope.toml")
+    with pytest.raises(InvalidInputError, match="must be a table"):
+        sweep_spec_from_dict([1, 2])
+
+
+@pytest.mark.parametrize("method", ["sobol", "latin_hypercube", "random"])
+def test_monte_carlo_is_deterministic_and_in_bounds(tmp_path, method):
+    spec = spec_of(tmp_path, MC.format(method=method))
+    a, b = spec.design(), spec.design()
+    pd.testing.assert_frame_equal(a, b)
+    again = spec_of(tmp_path, MC.format(method=method)).design()
+    pd.testing.assert_frame_equal(a, again)
+    other = spec_of(tmp_path, MC.format(method=method).replace("seed = 1", "seed = 2")).design()
+    assert not np.array_equal(a.to_numpy(), other.to_numpy())
+    assert a.shape == (64, 5) and np.isfinite(a.to_numpy()).all()
+    assert a["body.mass_kg"].between(1500, 2100).all()
+    assert a["auxiliary.power_w"].between(0, 600).all()
+    assert a["battery.capacity_ah"].between(120, 200).all()
+    assert a["body.drag_coefficient"].mean() == pytest.approx(0.29, abs=0.005)
+    assert a["transmission.gear_ratio"].median() == pytest.approx(7.05, rel=0.02)
+    if method != "random":  # stratified: every 1/64th of the mass range holds one sample
+        bins = np.floor((a["body.mass_kg"] - 1500) / 600 * 64).astype(int)
+        assert sorted(bins) == list(range(64))
+
+
+# -- running ----------------------------------------------------------------------------------------
+
+def test_a_run_in_process_equals_simulate_batch(tmp_path):
+    spec = spec_of(tmp_path, GRID.replace("chunk_size = 4", "chunk_size = 100"))
+    assert spec.n_chunks == 1
+    table = run_sweep(spec, tmp_path / "out", progress=False)
+    direct = batch_table(spec)
+    assert list(table.columns[:4]) == ["variant", "cycle", "battery.capacity_ah", "body.mass_kg"]
+    pd.testing.assert_frame_equal(table, direct[table.columns])
+    assert sorted(os.listdir(tmp_path / "out")) == ["part-00000.parquet", MANIFEST]
+    manifest = json.loads((tmp_path / "out" / MANIFEST).read_text())
+    assert manifest["n_chunks"] == 1 and manifest["spec"]["name"] == "capacity x mass"
+    pd.testing.assert_frame_equal(read_sweep_table(tmp_path / "out"), table)
+
+
+def test_chunks_in_worker_processes_equal_simulate_batch(tmp_path):
+    spec = spec_of(tmp_path, MC.format(method="latin_hypercube").replace("cycles = [\"hwfet\"]",
+                                                                         "cycles = [\"hwfet\", \"udds\"]\nchunk_size = 40"))
+    table = run_sweep(spec, tmp_path / "out", progress=False, workers=2)
+    assert spec.n_chunks == 2 and len(table) == 128
+    pd.testing.assert_frame_equal(table, batch_table(spec)[table.columns])
+
+
+def test_resume_after_an_interrupted_chunk(tmp_path, capsys):
+    spec = spec_of(tmp_path, GRID)
+    out = tmp_path / "out"
+    first = run_sweep(spec, out, workers=1)
+    assert "sweep: 3/3 chunks in" in capsys.readouterr().err
+    parts = sorted(out.glob("part-*.parquet"))
+    assert len(parts) == 3
+    mtimes = {p.name: p.stat().st_mtime_ns for p in parts}
+    # an interrupted chunk: its file gone, a temporary file of the write left, and a truncated copy
+    victim = out / "part-00001.parquet"
+    data = victim.read_bytes()
+    victim.unlink()
+    (out / ".part-00002.parquet.x1y2.part").write_bytes(data[:100])
+    broken = out / "part-00002.parquet"
+    broken.write_bytes(data[: len(data) // 2])
+    with pytest.raises(InvalidInputError, match="part-00001.parquet is missing or incomplete"):
+        read_sweep_table(out)
+    again = run_sweep(spec, out, workers=1)
+    assert "sweep: 3/3 chunks" in capsys.readouterr().err
+    pd.testing.assert_frame_equal(again, first)
+    assert (out / "part-00000.parquet").stat().st_mtime_ns == mtimes["part-00000.parquet"]
+    assert victim.exists() and broken.stat().st_size > len(data) // 2
+    assert not list(out.glob(".part-*"))
+    # everything done: nothing runs, nothing is rewritten
+    before = {p.name: p.stat().st_mtime_ns for p in out.glob("part-*.parquet")}
+    pd.testing.assert_frame_equal(run_sweep(spec, out), first)
+    assert capsys.readouterr().err == ""
+    assert {p.name: p.stat().st_mtime_ns for p in out.glob("part-*.parquet")} == before
+
+
+def test_a_folder_of_another_sweep_is_refused(tmp_path):
+    out = tmp_path / "out"
+    spec = spec_of(tmp_path, GRID.replace("chunk_size = 4", "chunk_size = 100"))
+    run_sweep(spec, out, progress=False)
+    other = spec_of(tmp_path, GRID.replace("chunk_size = 4", "chunk_size = 100").replace("200]", "210]"))
+    with pytest.raises(InvalidInputError, match="holds a different sweep \\(design_hash differ\\)"):
+        run_sweep(other, out, progress=False)
+    with pytest.raises(InvalidInputError, match="already holds this sweep"):
+        run_sweep(spec, out, progress=False, resume=False)
+    table = run_sweep(other, out, progress=False, overwrite=True)
+    assert table["battery.capacity_ah"].max() == 210
+    (out / MANIFEST).unlink()
+    with pytest.raises(InvalidInputError, match="holds part files but no sweep.json"):
+        run_sweep(other, out, progress=False)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(InvalidInputError, match="is not a folder"):
+        run_sweep(other, tmp_path / "file", progress=False)
+    with pytest.raises(InvalidInputError, match="not a sweep folder"):
+        read_sweep_table(tmp_path)
+
+
+def test_bad_run_arguments(tmp_path, monkeypatch):
+    spec = spec_of(tmp_path, GRID)
+    with pytest.raises(InvalidInputError, match="spec must be a SweepSpec"):
+        run_sweep({"a": 1}, tmp_path / "out")
+    with pytest.raises(InvalidInputError, match="workers must be"):
+        run_sweep(spec, tmp_path / "out", workers=0)
+    with pytest.raises(InvalidInputError, match="scheduler must be None"):
+        run_sweep(spec, tmp_path / "out", scheduler=3, progress=False)
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(InvalidInputError, match=r"pip install 'tractive\[dask\]'"):
+        run_sweep(spec, tmp_path / "out2", scheduler="tcp://127.0.0.1:1", progress=False)
+
+
+def test_dask_local_cluster_equals_the_local_run(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    spec = spec_of(tmp_path, GRID)
+    local = run_sweep(spec, tmp_path / "local", progress=False, workers=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = run_sweep(spec, tmp_path / "dask", scheduler=client, progress=False)
+        assert cluster.scheduler_address.startswith("tcp://")
+        by_address = run_sweep(spec, tmp_path / "tcp", scheduler=cluster.scheduler_address, progress=False)
+        failing = spec_of(tmp_path, GRID.replace("[grid]", 'on_limit = "error"\n[grid]\n"motor.max_power_w" = [150e3, 5e3]')
+                          .replace('"hwfet", "udds"', '"us06"'))
+        from tractive.errors import InfeasibleDemandError
+
+        with pytest.raises(InfeasibleDemandError, match="^variant "):
+            run_sweep(failing, tmp_path / "fail", scheduler=client, progress=False)
+    pd.testing.assert_frame_equal(remote, local)
+    pd.testing.assert_frame_equal(by_address, local)
+
+
+# -- report -----------------------------------------------------------------------------------------
+
+def test_grid_report(tmp_path):
+    from tractive.sweep_report import sweep_report
+
+    spec = spec_of(tmp_path, GRID.replace("chunk_size = 4", "chunk_size = 100"))
+    table = run_sweep(spec, tmp_path / "out", progress=False)
+    report = sweep_report(tmp_path / "out")
+    names = sorted(p.name for p in report["files"])
+    assert names == ["grid_battery_capacity_ah.csv", "grid_battery_capacity_ah.png", "grid_body_mass_kg.csv",
+                     "grid_body_mass_kg.png", "grid_heatmap.png"]
+    assert report["kind"] == "grid" and report["status"] == {"ok": 24}
+    mass = pd.read_csv(tmp_path / "out" / "report" / "grid_body_mass_kg.csv")
+    assert len(mass) == 2 * 4
+    hw = table[(table.cycle == "hwfet") & (table["body.mass_kg"] == 1500)]
+    row = mass[(mass.cycle == "hwfet") & (mass["body.mass_kg"] == 1500)].iloc[0]
+    assert row["consumption_wh_per_km_mean"] == pytest.approx(hw["consumption_wh_per_km"].mean(), rel=1e-6)
+    assert row["consumption_wh_per_km_max"] == pytest.approx(hw["consumption_wh_per_km"].max(), rel=1e-6)
+    cap = pd.read_csv(tmp_path / "out" / "report" / "grid_battery_capacity_ah.csv")
+    assert cap.groupby("cycle")["range_km_mean"].is_monotonic_increasing.all()  # more charge, more range
+    with pytest.raises(InvalidInputError, match="already holds a report"):
+        sweep_report(tmp_path / "out")
+    assert len(sweep_report(tmp_path / "out", overwrite=True, figures=False)["files"]) == 2
+
+
+def test_monte_carlo_report_ranks_the_sensitivities(tmp_path):
+    from tractive.sweep_report import standardised_regression_coefficients, sweep_report
+
+    spec = spec_of(tmp_path, MC.format(method="sobol").replace("samples = 64", "samples = 128"))
+    run_sweep(spec, tmp_path / "out", progress=False)
+    report = sweep_report(tmp_path / "out")
+    assert sorted(p.name for p in report["files"]) == ["mc_consumption.png", "mc_percentiles.csv",
+                                                       "mc_sensitivity.csv", "mc_tornado.png"]
+    s = report["sensitivity"]
+    assert set(s["metric"]) == {"consumption_wh_per_km", "range_km"}
+    ranges = s[s.metric == "range_km"].sort_values("rank")
+    assert ranges["parameter"].iloc[0] == "battery.capacity_ah"  # the charge decides the range
+    s = s[s.metric == "consumption_wh_per_km"]
+    # on the highway: mass (1500-2100 kg) and drag matter, the pack's charge barely does
+    top = list(s.sort_values("rank")["parameter"])
+    assert set(top[:2]) == {"body.mass_kg", "body.drag_coefficient"}
+    assert s.set_index("parameter").loc["body.mass_kg", "src"] > 0
+    assert s["r2"].iloc[0] > 0.95
+    p = report["percentiles"].set_index("metric").loc["consumption_wh_per_km"]
+    assert p["p5"] < p["p50"] < p["p95"]
+    # the SRC of an exactly linear model: its coefficients times std(x)/std(y)
+    rng = np.random.default_rng(0)
+    x = pd.DataFrame({"a": rng.normal(size=500), "b": rng.normal(size=500) * 3, "c": np.ones(500)})
+    src, r2 = standardised_regression_coefficients(x, 2 * x["a"] - x["b"])
+    sy = (2 * x["a"] - x["b"]).std(ddof=0)
+    assert src["a"] == pytest.approx(2 * x["a"].std(ddof=0) / sy) and src["c"] == 0 and r2 == pytest.approx(1)
+
+
+def test_on_limit_error_stops_the_sweep_and_keeps_the_finished_chunks(tmp_path):
+    from tractive.errors import InfeasibleDemandError
+
+    text = """
+vehicle = "chevrolet_bolt_2017"
+cycles = ["us06"]
+chunk_size = 1
+on_limit = "error"
+[grid]
+"motor.max_power_w" = [150e3, 5e3]
+"""
+    spec = spec_of(tmp_path, text)
+    out = tmp_path / "out"
+    with pytest.raises(InfeasibleDemandError, match="^variant 1 on us06: "):
+        run_sweep(spec, out, progress=False, workers=1)
+    assert sorted(p.name for p in out.glob("part-*")) == ["part-00000.parquet"]
+    relaxed = spec_of(tmp_path, text.replace('"error"', '"continue"'))
+    with pytest.raises(InvalidInputError, match="on_limit differ"):
+        run_sweep(relaxed, out, progress=False)
+    table = run_sweep(relaxed, out, progress=False, overwrite=True, workers=1)
+    assert list(table["status"]) == ["ok", "trace_miss"]
+
+
+def test_overwriting_a_sweep_removes_its_report(tmp_path, monkeypatch):
+    from tractive import sweep as sweep_module
+    from tractive.sweep_report import sweep_report
+
+    out = tmp_path / "out"
+    spec = spec_of(tmp_path, GRID)
+    monkeypatch.setattr(sweep_module, "_main_is_importable", lambda: False)  # e.g. `python -c`: no pool
+    run_sweep(spec, out, progress=False)
+    sweep_report(out, figures=False)
+    (out / "report" / "notes.txt").write_text("mine")
+    run_sweep(spec, out, progress=False, resume=False, overwrite=True)
+    assert sorted(p.name for p in (out / "report").iterdir()) == ["notes.txt"]
+
+
+def test_progress_uses_tqdm_when_installed(tmp_path, monkeypatch, capsys):
+    import types
+
+    calls = []
+
+    class FakeBar:
+        def __init__(self, total, initial, **kwargs):
+            calls.append(("start", total, initial))
+
+        def update(self, n):
+            calls.append(("update", n))
+
+        def close(self):
+            calls.append(("close",))
+
+    monkeypatch.setitem(sys.modules, "tqdm", types.SimpleNamespace(tqdm=FakeBar))
+    run_sweep(spec_of(tmp_path, GRID), tmp_path / "out", workers=1)
+    assert calls == [("start", 3, 0), ("update", 1), ("update", 1), ("update", 1), ("close",)]
+    assert capsys.readouterr().err == ""
