@@ -405,3 +405,45 @@ def test_progress_uses_tqdm_when_installed(tmp_path, monkeypatch, capsys):
     run_sweep(spec_of(tmp_path, GRID), tmp_path / "out", workers=1)
     assert calls == [("start", 3, 0), ("update", 1), ("update", 1), ("update", 1), ("close",)]
     assert capsys.readouterr().err == ""
+
+
+def test_a_killed_sweep_resumes_to_the_same_table(tmp_path):
+    """Start a sweep in another process, kill it once a chunk is on disk, resume, compare."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from tractive.sweep import read_sweep_spec, read_sweep_table, run_sweep
+
+    spec_file = tmp_path / "spec.toml"
+    spec_file.write_text(
+        'name = "kill test"\nvehicle = "chevrolet_bolt_2017"\ncycles = ["udds", "hwfet"]\nchunk_size = 40\n'
+        '[grid]\n"body.mass_kg" = { start = 1500, stop = 2300, num = 40 }\n'
+        '"auxiliary.power_w" = [0, 500, 1000, 1500, 2000, 2500, 3000, 3500, 4000, 4500]\n'
+    )
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tractive", "sweep", str(spec_file), "--out", str(out), "--quiet"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None and not list(out.glob("part-*.parquet")):
+        time.sleep(0.05)
+    if proc.poll() is None:
+        os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_before = sorted(p.name for p in out.glob("part-*.parquet"))
+    assert done_before, "the sweep wrote no chunk before it was killed"
+    assert len(done_before) < 10, "the sweep finished before it could be killed: make it longer"
+    mtimes = {p.name: p.stat().st_mtime_ns for p in out.glob("part-*.parquet")}
+    spec = read_sweep_spec(spec_file)
+    resumed = run_sweep(spec, out, progress=False)
+    # the chunks finished before the kill are kept, not recomputed
+    for name in done_before:
+        assert (out / name).stat().st_mtime_ns == mtimes[name]
+    fresh = run_sweep(spec, tmp_path / "fresh", progress=False)
+    pd.testing.assert_frame_equal(resumed, fresh)
+    pd.testing.assert_frame_equal(read_sweep_table(out), fresh)
+    assert not list(out.glob("*.tmp")) and not list(out.glob(".*part*"))
