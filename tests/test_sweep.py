@@ -447,3 +447,58 @@ def test_a_killed_sweep_resumes_to_the_same_table(tmp_path):
     pd.testing.assert_frame_equal(resumed, fresh)
     pd.testing.assert_frame_equal(read_sweep_table(out), fresh)
     assert not list(out.glob("*.tmp")) and not list(out.glob(".*part*"))
+
+
+def test_sobol_estimators_on_an_additive_model():
+    """f = 2 x1 + x2 with x uniform on (0, 1): V1 = 4/12, V2 = 1/12, so S1 = 0.8, S2 = 0.2, and with
+    no interactions the total-order indices equal the first-order ones."""
+    from tractive.sweep import sweep_spec_from_dict
+    from tractive.sweep_report import sobol_indices
+
+    spec = sweep_spec_from_dict({
+        "name": "s", "vehicle": "chevrolet_bolt_2017", "cycles": ["udds"],
+        "monte_carlo": {"samples": 4096, "seed": 3, "method": "saltelli", "parameters": {
+            "body.mass_kg": {"distribution": "uniform", "low": 1500, "high": 1600},
+            "auxiliary.power_w": {"distribution": "uniform", "low": 0, "high": 100}}}})
+    design = spec.design()
+    assert len(design) == spec.n_variants == 4096 * 4
+    x1 = (design["body.mass_kg"].to_numpy() - 1500) / 100
+    x2 = design["auxiliary.power_w"].to_numpy() / 100
+    first, total = sobol_indices(2 * x1 + x2, 4096, 2)
+    # quasi-random estimates at N = 4096 are good to about 0.01
+    np.testing.assert_allclose(first, [0.8, 0.2], atol=0.02)
+    np.testing.assert_allclose(total, [0.8, 0.2], atol=0.02)
+    # the A and B blocks are independent draws; AB_i takes column i from B
+    n = 4096
+    np.testing.assert_array_equal(design.iloc[2 * n:3 * n, 0].to_numpy(), design.iloc[n:2 * n, 0].to_numpy())
+    np.testing.assert_array_equal(design.iloc[2 * n:3 * n, 1].to_numpy(), design.iloc[:n, 1].to_numpy())
+
+
+def test_sobol_indices_of_a_sweep(tmp_path):
+    from tractive.sweep import run_sweep, sweep_spec_from_dict
+    from tractive.sweep_report import sweep_report
+
+    spec = sweep_spec_from_dict({
+        "name": "sobol", "vehicle": "chevrolet_bolt_2017", "cycles": ["udds"],
+        "monte_carlo": {"samples": 256, "seed": 1, "method": "saltelli", "parameters": {
+            "body.mass_kg": {"distribution": "uniform", "low": 1500, "high": 2300},
+            "body.drag_coefficient": {"distribution": "uniform", "low": 0.28, "high": 0.30},
+            "auxiliary.power_w": {"distribution": "uniform", "low": 0, "high": 100}}}})
+    run_sweep(spec, tmp_path, progress=False)
+    report = sweep_report(tmp_path)
+    sobol = report["sobol"]
+    c = sobol[(sobol.metric == "consumption_wh_per_km")].set_index("parameter")
+    # mass spans +-23 %, drag +-3.4 %, aux a few W: mass must dominate UDDS consumption
+    assert c.loc["body.mass_kg", "first_order"] > 0.8
+    assert c.loc["auxiliary.power_w", "total_order"] < 0.05
+    assert (c["total_order"] >= c["first_order"] - 0.05).all()
+    assert (tmp_path / "report" / "mc_sobol.csv").exists() and (tmp_path / "report" / "mc_sobol.png").exists()
+
+
+def test_saltelli_needs_a_power_of_two():
+    from tractive.sweep import sweep_spec_from_dict
+
+    with pytest.raises(InvalidInputError, match="needs a power of 2"):
+        sweep_spec_from_dict({"name": "s", "vehicle": "chevrolet_bolt_2017", "cycles": ["udds"],
+                              "monte_carlo": {"samples": 100, "method": "saltelli", "parameters": {
+                                  "body.mass_kg": {"distribution": "uniform", "low": 1500, "high": 1600}}}})

@@ -47,7 +47,7 @@ MANIFEST = "sweep.json"
 _FORMAT_VERSION = 1
 _TOP_KEYS = ("name", "description", "vehicle", "cycles", "chunk_size", "on_limit", "grid", "monte_carlo")
 _MC_KEYS = ("samples", "seed", "method", "parameters")
-METHODS = ("sobol", "latin_hypercube", "random")
+METHODS = ("sobol", "latin_hypercube", "random", "saltelli")
 #: Distributions of a Monte Carlo parameter and their keys.
 DISTRIBUTIONS = {
     "uniform": ("low", "high"),
@@ -103,11 +103,32 @@ class MonteCarlo:
     method: str
     parameters: tuple[tuple[str, Distribution], ...]
 
+    @property
+    def n_variants(self) -> int:
+        """Rows of the design: ``samples``, or ``samples * (parameters + 2)`` for ``saltelli``."""
+        d = len(self.parameters)
+        return self.samples * (d + 2) if self.method == "saltelli" else self.samples
+
     def uniforms(self) -> np.ndarray:
-        """The ``(samples, parameters)`` matrix of uniform draws in (0, 1), deterministic for the seed."""
+        """The ``(variants, parameters)`` matrix of uniform draws in (0, 1), deterministic for the seed.
+
+        ``saltelli``: a scrambled Sobol sequence in twice the dimensions splits into two independent
+        matrices A and B (``samples`` rows each); the design is A, B, then for every parameter i the
+        matrix A with column i taken from B (Saltelli 2010), from which the report estimates first-
+        and total-order Sobol indices.
+        """
         from scipy.stats import qmc
 
         d = len(self.parameters)
+        if self.method == "saltelli":
+            ab = qmc.Sobol(2 * d, scramble=True, rng=self.seed).random_base2(int(math.log2(self.samples)))
+            a, b = ab[:, :d], ab[:, d:]
+            blocks = [a, b]
+            for i in range(d):
+                mixed = a.copy()
+                mixed[:, i] = b[:, i]
+                blocks.append(mixed)
+            return np.clip(np.vstack(blocks), _U_EPS, 1.0 - _U_EPS)
         if self.method == "sobol":
             u = qmc.Sobol(d, scramble=True, rng=self.seed).random_base2(int(math.log2(self.samples)))
         elif self.method == "latin_hypercube":
@@ -172,7 +193,7 @@ class SweepSpec:
     def n_variants(self) -> int:
         if self.grid is not None:
             return math.prod(len(v) for _, v in self.grid)
-        return self.monte_carlo.samples
+        return self.monte_carlo.n_variants
 
     @property
     def n_chunks(self) -> int:
@@ -310,15 +331,18 @@ def _monte_carlo(data, where: str) -> MonteCarlo:
     if method not in METHODS:
         raise _fail(where, f"unknown monte_carlo.method {method!r}{suggest(str(method), METHODS)}; "
                            f"allowed: {', '.join(METHODS)}")
-    if method == "sobol" and samples & (samples - 1):
+    if method in ("sobol", "saltelli") and samples & (samples - 1):
         lo = 1 << (samples.bit_length() - 1)
         raise _fail(where, f"monte_carlo.samples = {samples}: Sobol sampling needs a power of 2 ({lo} or {2 * lo}); "
                            "or use method = \"latin_hypercube\"")
     params = data.get("parameters")
     if not isinstance(params, dict) or not params:
         raise _fail(where, "[monte_carlo.parameters] must give at least one parameter's distribution")
-    return MonteCarlo(samples, seed, method,
-                      tuple((_check_key(k, where), _distribution(k, v, where)) for k, v in params.items()))
+    mc = MonteCarlo(samples, seed, method,
+                    tuple((_check_key(k, where), _distribution(k, v, where)) for k, v in params.items()))
+    if mc.n_variants > MAX_VARIANTS:
+        raise _fail(where, f"monte_carlo gives {mc.n_variants:,} variants; a sweep holds at most {MAX_VARIANTS:,}")
+    return mc
 
 
 def _is_file(path: Path) -> bool:

@@ -55,6 +55,61 @@ def standardised_regression_coefficients(x: pd.DataFrame, y) -> tuple[pd.Series,
     return pd.Series(src, index=x.columns), r2
 
 
+def sobol_indices(y, samples: int, n_parameters: int) -> tuple[np.ndarray, np.ndarray]:
+    """First- and total-order Sobol indices from a ``saltelli`` design's outputs.
+
+    ``y`` holds the model output in design order: A (``samples`` rows), B, then A with column i
+    from B for each parameter i. First order (Saltelli et al. 2010):
+    ``S_i = mean(f_B (f_ABi - f_A)) / V``; total order (Jansen 1999):
+    ``ST_i = mean((f_A - f_ABi)^2) / (2 V)``, with ``V`` the variance of f over A and B.
+    """
+    y = np.asarray(y, dtype=float)
+    n, d = samples, n_parameters
+    if y.size != n * (d + 2):
+        raise InvalidInputError(f"a saltelli design of {n} samples and {d} parameters has {n * (d + 2)} outputs, got {y.size}")
+    f_a, f_b = y[:n], y[n:2 * n]
+    var = float(np.var(np.concatenate([f_a, f_b]), ddof=1))
+    if var == 0.0:
+        return np.zeros(d), np.zeros(d)
+    first, total = np.empty(d), np.empty(d)
+    for i in range(d):
+        f_abi = y[(2 + i) * n:(3 + i) * n]
+        first[i] = np.mean(f_b * (f_abi - f_a)) / var
+        total[i] = 0.5 * np.mean((f_a - f_abi) ** 2) / var
+    return first, total
+
+
+def _sobol(table: pd.DataFrame, params: list[str], spec: dict, out: Path, figures: bool, overwrite: bool) -> tuple[list, pd.DataFrame]:
+    samples = int(spec["monte_carlo"]["samples"])
+    rows = []
+    for cycle, part in table.groupby("cycle", sort=False):
+        part = part.sort_values("variant")
+        for m in _METRICS:
+            y = part[m].to_numpy(dtype=float)
+            if y.size != samples * (len(params) + 2) or not np.all(np.isfinite(y)):
+                continue  # a variant without a figure (it could not run the cycle): no indices
+            first, total = sobol_indices(y, samples, len(params))
+            rows += [{"cycle": cycle, "metric": m, "parameter": p, "first_order": float(s1), "total_order": float(st)}
+                     for p, s1, st in zip(params, first, total)]
+    frame = pd.DataFrame(rows, columns=["cycle", "metric", "parameter", "first_order", "total_order"])
+    files = [_save_csv(frame, out / "mc_sobol.csv", overwrite)]
+    if figures and not frame.empty:
+        plt = _pyplot()
+        groups = list(frame.groupby(["metric", "cycle"], sort=False))
+        fig, axes = plt.subplots(1, len(groups), figsize=(5 * len(groups), 0.45 * len(params) + 2.2),
+                                 layout="constrained", squeeze=False)
+        for ax, ((m, cycle), g) in zip(axes[0], groups):
+            y = np.arange(len(g))
+            ax.barh(y - 0.2, g["first_order"], height=0.4, label="first order")
+            ax.barh(y + 0.2, g["total_order"], height=0.4, label="total order")
+            ax.set_yticks(y, g["parameter"])
+            ax.set_xlabel("Sobol index [-]")
+            ax.set_title(f"{m} on {cycle}")
+            ax.legend(fontsize=8)
+        files.append(_save_fig(fig, out / "mc_sobol.png", overwrite))
+    return files, frame
+
+
 def _pyplot():
     import matplotlib
 
@@ -210,5 +265,9 @@ def sweep_report(out_dir, *, figures: bool = True, overwrite: bool = False) -> d
     else:
         files, percentiles, sensitivity = _monte_carlo(data, params, out, figures, overwrite)
         summary.update(percentiles=percentiles, sensitivity=sensitivity)
+        if spec["monte_carlo"].get("method") == "saltelli":
+            sobol_files, sobol = _sobol(data, params, spec, out, figures, overwrite)
+            files += sobol_files
+            summary["sobol"] = sobol
     summary["files"] = files
     return summary
