@@ -312,8 +312,9 @@ def vehicle_schema_cmd():
 @click.option("--out", required=True, type=click.Path(file_okay=False),
               help="Folder for sweep.json and part-NNNNN.parquet (one file per chunk).")
 @click.option("--scheduler", default=None, help="dask.distributed scheduler address (tcp://host:port); default: local.")
-@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
-              help="Local worker processes (1: in this process; the compiled kernel already uses every core).")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Local worker processes (default: half the cores, each running the compiled kernel on two "
+                   "threads; on a 2-core machine that is 1, i.e. this process).")
 @click.option("--no-resume", is_flag=True, help="Do not keep the chunks a previous run of this sweep finished.")
 @click.option("--force", is_flag=True, help="Replace what the folder holds (another sweep, or this one with --no-resume).")
 @click.option("--quiet", is_flag=True, help="No progress line on stderr.")
@@ -323,6 +324,10 @@ def sweep_run_cmd(spec_path, out, scheduler, workers, no_resume, force, quiet, w
     chunks, locally or on a Dask cluster; an interrupted run resumes where it stopped."""
     from .sweep import read_sweep_spec, run_sweep
 
+    import os
+
+    if workers is None:
+        workers = max(1, (os.cpu_count() or 2) // 2)
     spec = read_sweep_spec(spec_path)
     table = run_sweep(spec, out, scheduler=scheduler, progress=not quiet, resume=not no_resume, overwrite=force,
                       workers=workers)
