@@ -32,6 +32,7 @@ from . import controller as ctl
 from . import motor as mot
 from .errors import InvalidInputError
 from .results import DrivetrainResult, EnergyLedger, LedgerEntry
+from .roadload import tractive_energy_j
 from .validation import as_finite_array
 
 __all__ = ["Drivetrain", "simulate_drivetrain", "operating_mode", "speed_torque_quadrant", "trapezoid_j"]
@@ -77,30 +78,6 @@ def trapezoid_j(time_s, power_w) -> float:
     """Trapezoidal integral of a sampled power [J]."""
     p = np.asarray(power_w, dtype=float)
     return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(time_s)))
-
-
-def _split_trapezoid_j(time_s, power_w) -> tuple[float, float]:
-    """Positive and negative parts of the trapezoidal integral of a sampled power [J].
-
-    An interval whose ends have opposite signs is split at the linear zero crossing, so the two
-    parts add up to :func:`trapezoid_j` exactly.
-    """
-    t = np.asarray(time_s, dtype=float)
-    p = np.asarray(power_w, dtype=float)
-    h = np.diff(t)
-    p0, p1 = p[:-1], p[1:]
-    pos0, pos1 = np.maximum(p0, 0.0), np.maximum(p1, 0.0)
-    neg0, neg1 = np.minimum(p0, 0.0), np.minimum(p1, 0.0)
-    positive = 0.5 * (pos0 + pos1) * h
-    negative = 0.5 * (neg0 + neg1) * h
-    cross = (p0 * p1) < 0.0
-    if cross.any():
-        frac = p0[cross] / (p0[cross] - p1[cross])  # where the line crosses zero, 0..1
-        a = 0.5 * p0[cross] * frac * h[cross]
-        b = 0.5 * p1[cross] * (1.0 - frac) * h[cross]
-        positive[cross] = np.maximum(a, 0.0) + np.maximum(b, 0.0)
-        negative[cross] = np.minimum(a, 0.0) + np.minimum(b, 0.0)
-    return float(positive.sum()), float(negative.sum())
 
 
 def simulate_drivetrain(
@@ -214,7 +191,8 @@ def simulate_drivetrain(
         k0 = int(np.argmax(~np.isfinite(ts[col].to_numpy())))
         raise InvalidInputError(f"{col} is not finite at t = {t[k0]:g} s (sample {k0}); check the parameters")
 
-    shaft_pos, shaft_neg = _split_trapezoid_j(t, p_shaft)
+    shaft = tractive_energy_j(t, p_shaft)  # split exactly at the zero crossings of the sampled power
+    shaft_pos, shaft_neg = shaft.positive_j, shaft.negative_j
     settled = _startup_end_index(b_err)
     p_term = v_l * i_l
     ledger = EnergyLedger(
@@ -245,7 +223,7 @@ def simulate_drivetrain(
         **ledger.as_dict(),
         "motor_shaft_energy_net_j": shaft_pos + shaft_neg,
         "energy_balance_residual_relative": ledger.residual_j / ledger.throughput_j if ledger.throughput_j else 0.0,
-        "battery_regen_energy_j": float(-_split_trapezoid_j(t, p_term)[1]),
+        "battery_regen_energy_j": -tractive_energy_j(t, p_term).negative_j,
         "converter_gain_mean": _time_mean(t, k),
         "converter_gain_exact_mean": _time_mean(t, k_exact),
         "converter_gain_max": float(np.max(k)),
