@@ -73,7 +73,6 @@ SUMMARY_COLUMNS = (
     "limit_worst_motor_power", "limit_worst_motor_torque", "limit_worst_motor_speed", "limit_worst_battery_power",
     "limit_worst_s_motor_power", "limit_worst_s_motor_torque", "limit_worst_s_motor_speed", "limit_worst_s_battery_power",
 )
-_S = {name: i for i, name in enumerate(SUMMARY_COLUMNS)}
 (S_CHEM, S_INT, S_AUX, S_CONV, S_MOT, S_TRANS, S_FRIC, S_WPOS, S_WNEG, S_TERM, S_AERO, S_ROLL, S_GRADE, S_INER,
  S_REGEN, S_REGSH, S_DIST, S_SOCEND, S_SOCMIN, S_WINDOW, S_EMPTY, S_MISS, S_DEFICIT, S_LIMITED, S_MAXPS, S_MAXPT,
  S_MINV, S_MAXI, S_STEPS, S_UNRES) = range(30)
@@ -670,8 +669,3 @@ def run_kernel(arrays: VariantArrays, cycle, *, on_limit: str = "error", stop_at
     summary = kernel(arrays.params, arrays.tables, t, v, np.sin(alpha), np.cos(alpha), on_limit == "continue",
                       -1.0 if stop_at_soc is None else float(stop_at_soc), slot, series)
     return summary, series[: len(series_for)]
-
-
-def summary_column(summary: np.ndarray, name: str) -> np.ndarray:
-    """One column of a kernel summary by name."""
-    return summary[:, _S[name]]

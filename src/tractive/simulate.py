@@ -41,14 +41,14 @@ import pandas as pd
 from . import engine
 from .cycles import DriveCycle
 from .errors import InfeasibleDemandError, InvalidInputError
-from .results import EnergyLedger, LedgerEntry, SimulationResult
+from .results import MODES, EnergyLedger, LedgerEntry, SimulationResult
 from .vehicle import Vehicle
 
 __all__ = ["simulate", "ON_LIMIT_CHOICES", "check_run_arguments", "raise_for_kernel_problems"]
 
 ON_LIMIT_CHOICES = ("error", "continue")
 
-_MODE_DTYPE = pd.CategoricalDtype(["motoring", "regenerating", "idle"])
+_MODE_DTYPE = pd.CategoricalDtype(list(MODES))
 
 _LIMIT_UNITS = {"motor power": ("kW", 1e-3), "motor torque": ("N m", 1.0), "motor speed": ("rad/s", 1.0),
                 "battery power": ("kW", 1e-3)}
@@ -168,9 +168,9 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
     # each run, which costs more than the rest of the table
     ts = pd.DataFrame(block, columns=pd.Index(list(names), dtype=object), copy=False)
     p_shaft = col["motor_shaft_power_w"]
-    codes = np.full(n, 2, dtype=np.int8)  # idle
-    codes[1:][p_shaft > 0.0] = 0
-    codes[1:][p_shaft < 0.0] = 1
+    codes = np.full(n, MODES.index("idle"), dtype=np.int8)
+    codes[1:][p_shaft > 0.0] = MODES.index("motoring")
+    codes[1:][p_shaft < 0.0] = MODES.index("regenerating")
     ts["mode"] = pd.Categorical.from_codes(codes, dtype=_MODE_DTYPE)
     miss = np.zeros(n, dtype=bool)
     miss[1:] = (v_cycle[1:] - v[1:]) > engine._MISS_TOLERANCE_M_PER_S
