@@ -24,6 +24,7 @@ def test_batch_equals_single_runs():
         "auxiliary.power_w": rng.uniform(0, 2000, n),
         "battery.capacity_ah": rng.uniform(100, 250, n),
         "regen.max_fraction": rng.uniform(0.5, 1.0, n),
+        "regen.max_deceleration_m_per_s2": rng.uniform(0.5, 3.0, n),
     }
     cycles = [load_cycle("udds"), load_cycle("us06")]
     table = simulate_batch(BOLT, cycles, variations).table

@@ -241,3 +241,22 @@ def test_stop_at_soc_cuts_the_run():
     soc = r.timeseries["soc"].to_numpy()
     assert soc[-1] <= 0.5 < soc[-2]
     assert r.summary["distance_m"] < long.distance_m
+
+
+@pytest.mark.parametrize("decel, limit", [(2.0, 0.8), (0.5, 0.8)])
+def test_blended_braking_limits_the_motor_to_its_deceleration(decel, limit):
+    """A stop at constant deceleration with no road load: the motor brakes with at most
+    m * a_max (written from the definition), the friction brakes take the rest."""
+    car = CAR.replace(**{"body.drag_coefficient": 1e-9, "body.rolling_resistance_coefficient": 0.0,
+                         "regen.fade_speed_m_per_s": 0.0, "regen.max_deceleration_m_per_s2": limit})
+    v0 = 20.0
+    t = np.linspace(0.0, v0 / decel, 401)
+    cycle = DriveCycle(name="stop", time_s=t, speed_m_per_s=v0 - decel * t)
+    s = simulate(car, cycle).summary
+    m_i = 1600 + 4 * 0.8 / 0.33**2
+    distance = v0**2 / (2 * decel)
+    wheel_braking = 0.5 * m_i * v0**2
+    motor_at_wheel = min(wheel_braking, 1600 * limit * distance) * 0.95  # share 0.95
+    assert s["wheel_energy_negative_j"] == pytest.approx(-wheel_braking, rel=1e-6)
+    assert s["motor_regen_shaft_energy_j"] == pytest.approx(motor_at_wheel * 0.97, rel=1e-6)
+    assert s["friction_brake_energy_j"] == pytest.approx(wheel_braking - motor_at_wheel, rel=1e-6)

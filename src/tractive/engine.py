@@ -39,8 +39,9 @@ __all__ = ["VariantArrays", "pack_variants", "run_kernel", "SERIES_COLUMNS", "SU
 (MI, M, CDA, CR0, CR1, RHO, WIND, G, FA, RW, GR, ETA_T, RF, RFADE, PMAX, TMAX, WMAX, PREG, TREG, ESCALE, ETA_C,
  MTYPE, ECONST, KM, RA, AUX, QAS, SOC0, PDIS, PCHG, SOCMIN, SOCMAX,
  # layout of the variant's tables in its row of the table matrix: (offset, length) of each
- PF_X, PF_Y, PF_N, ST_W, ST_NW, ST_T, ST_NT, ST_E, OC_X, OC_Y, OC_N, RS_X, RS_Y, RS_N) = range(46)
-N_PARAMS = 46
+ PF_X, PF_Y, PF_N, ST_W, ST_NW, ST_T, ST_NT, ST_E, OC_X, OC_Y, OC_N, RS_X, RS_Y, RS_N,
+ RDEC) = range(47)
+N_PARAMS = 47
 
 MOTOR_TYPE_CODES = {"constant_efficiency": 0, "power_fraction_map": 1, "speed_torque_map": 2, "pmdc": 3}
 
@@ -205,8 +206,10 @@ def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, out):
         share = p[j, RF]
         if p[j, RFADE] > 0.0:
             share *= min(max(abs(v_mean) / p[j, RFADE], 0.0), 1.0)
+        # blended braking: the motor brakes the vehicle's mass by at most RDEC, friction does the rest
+        p_brake = max(p_wheel, -p[j, RDEC] * p[j, M] * abs(v_mean))
         regen_limit = min(p[j, PREG], p[j, TREG] * w_m)
-        p_shaft = max(p_wheel * share * eta_t, -regen_limit)
+        p_shaft = max(p_brake * share * eta_t, -regen_limit)
     tq, p_elec, p_dc = _dc_side(p, tab, j, w_m, p_shaft)
     p_term = p_dc + p[j, AUX]
     if p_term < -p[j, PCHG] and p_shaft < 0.0:
@@ -442,6 +445,7 @@ def _row(vehicle) -> np.ndarray:
     row[ETA_T] = vehicle.transmission.efficiency
     row[RF] = vehicle.regen.max_fraction
     row[RFADE] = vehicle.regen.fade_speed_m_per_s
+    row[RDEC] = np.inf if vehicle.regen.max_deceleration_m_per_s2 is None else vehicle.regen.max_deceleration_m_per_s2
     row[PMAX] = m.max_power_w
     row[TMAX] = m.max_torque_n_m
     row[WMAX] = m.max_speed_rad_per_s
@@ -512,7 +516,7 @@ VARIABLE_PARAMETERS = (
     "body.wheel_radius_m", "body.extra_force_n", "road_load.a_n", "road_load.b_n_per_m_per_s",
     "road_load.c_n_per_m2_per_s2", "transmission.gear_ratio", "transmission.efficiency", "motor.max_power_w",
     "motor.max_torque_n_m", "motor.max_speed_rad_per_s", "motor.efficiency_scale", "motor.converter_efficiency",
-    "regen.max_fraction", "regen.fade_speed_m_per_s", "battery.capacity_ah", "battery.initial_soc",
+    "regen.max_fraction", "regen.fade_speed_m_per_s", "regen.max_deceleration_m_per_s2", "battery.capacity_ah", "battery.initial_soc",
     "auxiliary.power_w", "ambient.air_density_kg_per_m3", "ambient.wind_speed_m_per_s",
 )
 
@@ -636,6 +640,8 @@ def _apply_fields(base, params: np.ndarray, fields: dict) -> None:
     params[:, ETA_C] = get("motor.converter_efficiency", m.converter_efficiency)
     params[:, RF] = get("regen.max_fraction", base.regen.max_fraction)
     params[:, RFADE] = get("regen.fade_speed_m_per_s", base.regen.fade_speed_m_per_s)
+    rdec = base.regen.max_deceleration_m_per_s2
+    params[:, RDEC] = get("regen.max_deceleration_m_per_s2", np.inf if rdec is None else rdec)
     params[:, QAS] = get("battery.capacity_ah", b.capacity_ah) * 3600.0
     soc0 = get("battery.initial_soc", b.start_soc)
     outside = (soc0 < b.soc_min) | (soc0 > b.soc_max)

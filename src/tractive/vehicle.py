@@ -212,13 +212,20 @@ class RegenBraking(Validated):
     The motor may take ``max_fraction`` of the braking power at the wheels, faded linearly to
     zero below ``fade_speed_m_per_s`` (regeneration vanishes at standstill), and never more than
     the motor's regeneration limits and the battery's charge limit allow; the friction brakes take
-    the rest.
+    the rest. With ``max_deceleration_m_per_s2`` the braking is blended as most cars do it: the
+    motor brakes up to the force that decelerates the vehicle's mass at that rate
+    (``m a_max``, at the wheels, before the share and fade), and harder braking goes to the
+    friction brakes.
     """
 
     section: ClassVar[str] = "regen"
     max_fraction: float = quantity("", ge=0.0, le=1.0, description="Largest share of wheel braking power the motor takes")
     fade_speed_m_per_s: float = quantity("m/s", ge=0.0, le=50.0,
                                          description="Below this speed the share falls linearly to zero at standstill")
+    max_deceleration_m_per_s2: float | None = quantity(
+        "m/s^2", gt=0.0, le=20.0, default=None,
+        description="Hardest braking the motor does alone: its braking force is at most mass times this "
+                    "(default: no such limit)")
 
 
 @dataclass(frozen=True)
