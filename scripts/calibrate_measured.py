@@ -107,7 +107,7 @@ def main(argv=None) -> int:
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="folder of the measured runs")
     parser.add_argument("--base", default=DEFAULT_BASE, help="base vehicle: preset name or vehicle TOML file")
     parser.add_argument("--parameters", default=",".join(DEFAULT_PARAMETERS),
-                        help="parameters to fit, comma-separated keys or aliases (a, b, c, mass, efficiency, regen, aux)")
+                        help="parameters to fit, comma-separated keys or aliases (a, b, c, mass, efficiency, regen, regen_decel, fade, aux)")
     parser.add_argument("--window", type=float, default=DEFAULT_WINDOW_S, help="energy window of the residual [s]")
     parser.add_argument("--aux-from-standstill", action="store_true",
                         help="hold the auxiliary load at the mean standstill power of the calibration runs "

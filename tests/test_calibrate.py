@@ -22,6 +22,7 @@ from tractive.calibrate import (
     calibrate,
     calibrate_cli,
     evaluate_run,
+    format_report,
     read_measured_csv,
     road_load_form,
     sample_power_w,
@@ -39,6 +40,8 @@ TRUE = {
     "body.mass_kg": 1850.0,
     "motor.efficiency_scale": 1.02,
     "regen.max_fraction": 0.8,
+    "regen.max_deceleration_m_per_s2": 1.0,
+    "regen.fade_speed_m_per_s": 4.5,
     "auxiliary.power_w": 400.0,
 }
 # where each fit starts: every fitted value wrong by 5-35 %
@@ -49,6 +52,8 @@ PERTURBED = {
     "body.mass_kg": 1700.0,
     "motor.efficiency_scale": 0.97,
     "regen.max_fraction": 0.6,
+    "regen.max_deceleration_m_per_s2": 1.3,
+    "regen.fade_speed_m_per_s": 3.0,
     "auxiliary.power_w": 150.0,
 }
 
@@ -203,6 +208,24 @@ def test_constant_speed_runs_cannot_determine_the_mass(true_vehicle):
     # without mass and regeneration share the same runs do determine the road load
     cal = calibrate(runs, true_vehicle.replace(**{"road_load.a_n": 150.0}), parameters=["a", "c"])
     assert cal.report["parameters"]["road_load.a_n"]["value"] == pytest.approx(180.0, rel=0.05)
+
+
+def test_blending_deceleration_is_found_from_a_base_without_one(true_vehicle, runs):
+    # the base sets no limit: the fit starts at half the hardest measured deceleration
+    base = true_vehicle.replace(**{"regen.max_deceleration_m_per_s2": None})
+    cal = calibrate(runs, base, parameters=["regen_decel", "fade"])
+    assert_recovered(cal, ("regen.max_deceleration_m_per_s2", "regen.fade_speed_m_per_s"), max_relative_se=0.1)
+    assert cal.report["parameters"]["regen.max_deceleration_m_per_s2"]["base_value"] is None  # not set
+    assert "not set" in format_report(cal.report)
+    json.dumps(cal.report, allow_nan=False)
+
+
+def test_gentle_braking_cannot_determine_the_blending_deceleration(true_vehicle):
+    t = np.arange(0.0, 141.0)
+    speed = np.interp(t, [0, 40, 80, 140], [0.0, 20.0, 20.0, 2.0])  # braking at 0.3 m/s^2 only
+    run = synthetic_run(true_vehicle, DriveCycle("gentle", t, speed), np.random.default_rng(5))
+    with pytest.raises(InvalidInputError, match=r"regen\.max_deceleration_m_per_s2 .*no braking as hard as the limit"):
+        calibrate([run], true_vehicle, parameters=["a", "regen_decel"])
 
 
 def test_road_load_efficiency_and_regeneration_together_are_refused():

@@ -23,6 +23,10 @@ brackets):
 - ``motor.efficiency_scale`` (``efficiency``): multiplier on the motor's efficiency model, the
   drivetrain-efficiency handle (the transmission and converter efficiencies stay as in the base);
 - ``regen.max_fraction`` (``regen``): the share of wheel braking power the motor takes;
+- ``regen.max_deceleration_m_per_s2`` (``regen_decel``): blended braking, the hardest braking the
+  motor does alone (its braking force is at most mass times this; friction brakes beyond). A base
+  without this limit starts the fit at half the hardest measured deceleration;
+- ``regen.fade_speed_m_per_s`` (``fade``): the speed below which regeneration fades to zero;
 - ``auxiliary.power_w`` (``aux``): constant auxiliary load.
 
 Battery power alone cannot tell a higher road load from a lower efficiency: in motoring the
@@ -30,7 +34,8 @@ battery sees road load / efficiency, in braking road load * efficiency * regener
 change of road load and mass by a factor k, of the efficiency by k and of the regeneration share
 by 1/k^2 gives the same battery power (exactly so for a constant-efficiency motor; an efficiency
 map breaks the tie only through its shape). :data:`DEFAULT_PARAMETERS` therefore fits A, C, the
-mass, the regeneration share and the auxiliary load and holds the base's efficiency model; fit
+mass, the regeneration model (share, blending deceleration, fade speed) and the auxiliary load and
+holds the base's efficiency model; fit
 ``motor.efficiency_scale`` instead of the regeneration share (or of the road load) when that is
 known. B is held by default as well: over the speeds of usual test runs it trades against A and
 C, and a free B makes predictions for other cycles unstable (``docs/calibration.md``).
@@ -297,8 +302,10 @@ class Parameter:
     determined_by: str
 
     def value(self, vehicle: Vehicle) -> float:
+        """The vehicle's value (``inf`` for an optional limit the vehicle does not set)."""
         section, _, field = self.key.partition(".")
-        return float(getattr(getattr(vehicle, section), field))
+        value = getattr(getattr(vehicle, section), field)
+        return math.inf if value is None else float(value)
 
 
 PARAMETERS: Mapping[str, Parameter] = MappingProxyType({p.key: p for p in (
@@ -314,15 +321,21 @@ PARAMETERS: Mapping[str, Parameter] = MappingProxyType({p.key: p for p in (
               "a known road load (fix A, B, C from a coast-down) or a known regeneration share"),
     Parameter("regen.max_fraction", "regen", "", "share of wheel braking power taken by the motor",
               "a run with braking above the regeneration fade speed"),
+    Parameter("regen.max_deceleration_m_per_s2", "regen_decel", "m/s^2",
+              "hardest braking the motor does alone (blended braking; friction brakes beyond it)",
+              "runs with decelerations both gentler and harder than the limit (a city cycle)"),
+    Parameter("regen.fade_speed_m_per_s", "fade", "m/s", "speed below which regeneration fades out to standstill",
+              "runs that brake to a stop (a city cycle)"),
     Parameter("auxiliary.power_w", "aux", "W", "constant auxiliary electrical load",
               "standstill in a run, or runs at several speeds"),
 )})
 _ALIASES = {p.alias: p.key for p in PARAMETERS.values()}
 
-#: Parameters fitted when none are named: coast-down A and C, mass, regeneration share, auxiliary load
-#: (B is held at the base's value: battery energy determines it poorly, see the module docstring).
+#: Parameters fitted when none are named: coast-down A and C, mass, the regeneration model (share,
+#: blending deceleration, fade speed) and the auxiliary load (B is held at the base's value: battery
+#: energy determines it poorly, see the module docstring).
 DEFAULT_PARAMETERS = ("road_load.a_n", "road_load.c_n_per_m2_per_s2", "body.mass_kg", "regen.max_fraction",
-                      "auxiliary.power_w")
+                      "regen.max_deceleration_m_per_s2", "regen.fade_speed_m_per_s", "auxiliary.power_w")
 
 
 def _resolve_parameters(parameters) -> tuple[str, ...]:
@@ -387,6 +400,10 @@ def _scale_and_bounds(base: Vehicle, key: str) -> tuple[float, float, float]:
         return 1.0, 0.2, (1.0 / peak) * (1.0 - 1e-9) if peak is not None else 2.0
     if key == "regen.max_fraction":
         return 0.5, 0.0, 1.0
+    if key == "regen.max_deceleration_m_per_s2":
+        return 1.0, 0.05, 20.0
+    if key == "regen.fade_speed_m_per_s":
+        return 2.0, 0.0, 20.0
     if key == "auxiliary.power_w":
         return max(abs(x0), 200.0), 0.0, 2e4
     raise AssertionError(key)  # pragma: no cover
@@ -596,9 +613,17 @@ def _check_identifiable(keys, jac, scale, signal_norm, when: str) -> float:
     return cond
 
 
+def _hardest_deceleration(run: MeasuredRun) -> float:
+    """The largest step deceleration of a measured run [m/s^2] (0 when it never slows down)."""
+    decel = -np.diff(run.speed_m_per_s) / np.diff(run.time_s)
+    return float(max(decel.max(initial=0.0), 0.0))
+
+
 def _why_no_effect(key: str) -> str:
     return {"body.mass_kg": " (no acceleration or deceleration in the runs)",
             "regen.max_fraction": " (no braking with the motor in the runs)",
+            "regen.max_deceleration_m_per_s2": " (no braking as hard as the limit in the runs)",
+            "regen.fade_speed_m_per_s": " (no braking at low speed in the runs)",
             "motor.efficiency_scale": " (the base motor's efficiency model does not use efficiency_scale)"}.get(key, "")
 
 
@@ -704,7 +729,11 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
     scale = np.array([b[0] for b in bounds])
     lower = np.array([b[1] for b in bounds])
     upper = np.array([b[2] for b in bounds])
-    x0 = np.clip(np.array([PARAMETERS[k].value(base_rl) for k in keys]), lower, upper)
+    x0 = np.array([PARAMETERS[k].value(base_rl) for k in keys])
+    if "regen.max_deceleration_m_per_s2" in keys and math.isinf(base_rl.regen.max_deceleration_m_per_s2 or math.inf):
+        # no limit in the base: start at half the hardest measured deceleration, where it acts
+        x0[keys.index("regen.max_deceleration_m_per_s2")] = 0.5 * max(_hardest_deceleration(r) for r in runs)
+    x0 = np.clip(x0, lower, upper)
 
     sims0 = problem.simulated(x0)
     for pr, s in zip(preps, sims0):
@@ -815,7 +844,7 @@ def _report(base, fitted, keys, x, se, se_classical, cov, at_bound, cond, preps,
             "value": float(x[i]),
             "std_error": None if at_bound[i] else float(se[i]),
             "std_error_classical": None if at_bound[i] else float(se_classical[i]),
-            "base_value": spec.value(base),
+            "base_value": spec.value(base) if math.isfinite(spec.value(base)) else None,  # None: not set
             "unit": spec.unit,
             "description": spec.description,
             "at_bound": bool(at_bound[i]),
@@ -874,10 +903,11 @@ def _report(base, fitted, keys, x, se, se_classical, cov, at_bound, cond, preps,
 def format_report(report: dict) -> str:
     """The report as a few aligned lines of text."""
     lines = [f"  calibrated {report['fitted_vehicle']!r} from base {report['base_vehicle']!r}", "",
-             f"  {'parameter':<28} {'value':>12} {'std. error':>12} {'base':>12}  unit"]
+             f"  {'parameter':<32} {'value':>12} {'std. error':>12} {'base':>12}  unit"]
     for k, p in report["parameters"].items():
         se = "at bound" if p["std_error"] is None else f"{p['std_error']:.4g}"
-        lines.append(f"  {k:<28} {p['value']:>12.5g} {se:>12} {p['base_value']:>12.5g}  {p['unit']}")
+        base_text = "not set" if p["base_value"] is None else f"{p['base_value']:.5g}"
+        lines.append(f"  {k:<32} {p['value']:>12.5g} {se:>12} {base_text:>12}  {p['unit']}")
         if "inertial_mass_kg" in p:
             se_i = p["inertial_mass_std_error_kg"]
             lines.append(f"  {'  (inertial mass)':<28} {p['inertial_mass_kg']:>12.5g} "

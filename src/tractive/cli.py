@@ -275,7 +275,7 @@ def vehicles_cmd(as_json):
 @click.option("--current-sign", type=click.Choice(["discharge-positive", "discharge-negative"]), default="discharge-positive",
               show_default=True, help="Sign convention of battery_current_a in the files.")
 @click.option("--parameters", default=None,
-              help="Comma-separated parameters to fit (default: a, c, mass, regen, aux; see docs/calibration.md).")
+              help="Comma-separated parameters to fit (default: a, c, mass, regen, regen_decel, fade, aux; see docs/calibration.md).")
 @click.option("--window", "window_s", type=float, default=10.0, show_default=True, help="Energy-window length of the fit [s].")
 @click.option("--force", is_flag=True, help="Replace the output file if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
