@@ -33,13 +33,16 @@ from tractive.roadload import coastdown_force_n, interval_energy_terms_j, tracti
 from tractive.simulate import simulate
 from tractive.vehicle import Vehicle, read_vehicle_toml
 
-SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomize: the same examples on every run, so CI gives one verdict (long random campaigns:
+# scripts/fuzz_long.py)
+SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
 
 # Bases of the random vehicles: a FASTSim preset with a power-fraction motor map, one with a
 # resistance-against-SOC table and measured cells, and the paper's PMDC motor.
 BASES = ("chevrolet_bolt_2017", "nissan_leaf_2013_measured_cells", "mercedes_c_class_paper", "tesla_model_3_rwd_2022")
 
-finite = dict(allow_nan=False, allow_infinity=False)
+# no subnormals: a power of 1e-313 W is no input a user has, and products of such lose their digits
+finite = dict(allow_nan=False, allow_infinity=False, allow_subnormal=False)
 
 
 def between(lo: float, hi: float):
