@@ -220,6 +220,28 @@ def test_blending_deceleration_is_found_from_a_base_without_one(true_vehicle, ru
     json.dumps(cal.report, allow_nan=False)
 
 
+def test_recovers_the_copper_loss_of_a_loss_model_motor(true_vehicle):
+    """A load-dependent efficiency: k_c T^2 fitted together with the road load and the mass."""
+    motor = {"type": "loss_model", "max_power_w": 150e3, "max_torque_n_m": 360.0, "max_speed_rad_per_s": 1466.0,
+             "copper_loss_w_per_n2_m2": 0.08, "iron_loss_w_per_rad_per_s": 0.5, "constant_loss_w": 150.0}
+    truth = true_vehicle.replace(motor=motor)
+    rng = np.random.default_rng(11)
+    runs = [synthetic_run(truth, c, rng) for c in (load_cycle("udds"), load_cycle("us06"), constant_speed(100.0))]
+    keys = ("road_load.a_n", "road_load.c_n_per_m2_per_s2", "body.mass_kg", "motor.copper_loss_w_per_n2_m2")
+    base = truth.replace(**{"road_load.a_n": 130.0, "road_load.c_n_per_m2_per_s2": 0.35, "body.mass_kg": 1700.0,
+                            "motor.copper_loss_w_per_n2_m2": 0.03})
+    cal = calibrate(runs, base, parameters=["a", "c", "mass", "copper"])
+    p = cal.report["parameters"]
+    true = {"road_load.a_n": 180.0, "road_load.c_n_per_m2_per_s2": 0.42, "body.mass_kg": 1850.0,
+            "motor.copper_loss_w_per_n2_m2": 0.08}
+    for k in keys:
+        assert abs(p[k]["value"] - true[k]) < 3.0 * p[k]["std_error"], (k, p[k])
+        assert p[k]["std_error"] < 0.1 * true[k], (k, p[k])
+    # the other motor types have no copper coefficient: refused, saying why
+    with pytest.raises(InvalidInputError, match="not a loss_model motor"):
+        calibrate(runs, true_vehicle, parameters=["a", "copper"])
+
+
 def test_gentle_braking_cannot_determine_the_blending_deceleration(true_vehicle):
     t = np.arange(0.0, 141.0)
     speed = np.interp(t, [0, 40, 80, 140], [0.0, 20.0, 20.0, 2.0])  # braking at 0.3 m/s^2 only

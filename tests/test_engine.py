@@ -16,7 +16,12 @@ MAP_MOTOR = {"type": "speed_torque_map", "max_power_w": 150e3, "max_torque_n_m":
                                 [0.86, 0.95, 0.95, 0.93], [0.84, 0.93, 0.93, 0.90]]}
 
 
-@pytest.mark.parametrize("motor", [None, MAP_MOTOR])
+LOSS_MOTOR = {"type": "loss_model", "max_power_w": 150e3, "max_torque_n_m": 360.0, "max_speed_rad_per_s": 1466.0,
+              "copper_loss_w_per_n2_m2": 0.05, "iron_loss_w_per_rad_per_s": 0.6,
+              "windage_loss_w_per_rad3_per_s3": 2e-7, "constant_loss_w": 150.0}
+
+
+@pytest.mark.parametrize("motor", [None, MAP_MOTOR, LOSS_MOTOR])
 def test_kernel_steps_equal_the_component_functions(motor):
     vehicle = load_vehicle("chevrolet_bolt_2017")
     if motor is not None:

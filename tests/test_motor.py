@@ -64,3 +64,33 @@ def test_terminal_power_splits_into_shaft_copper_and_inductor(current, rate, spe
 def test_bad_motor_parameters(kwargs, message):
     with pytest.raises(InvalidInputError, match=message):
         motor.PMDCMotor(**kwargs)
+
+
+def test_loss_model_efficiency_at_a_point():
+    """k_c T^2 + k_i w + k_w w^3 + C by hand at 100 N m and 500 rad/s (50 kW shaft)."""
+    from tractive.vehicle import Motor as MotorSpec
+
+    spec = MotorSpec(type="loss_model", max_power_w=150e3, max_torque_n_m=300.0, max_speed_rad_per_s=1400.0,
+                 copper_loss_w_per_n2_m2=0.1, iron_loss_w_per_rad_per_s=1.0, windage_loss_w_per_rad3_per_s3=1e-6,
+                 constant_loss_w=200.0)
+    loss = 0.1 * 100.0**2 + 1.0 * 500.0 + 1e-6 * 500.0**3 + 200.0  # 1000 + 500 + 125 + 200 W
+    assert float(motor.electrical_power_w(spec, 500.0, 100.0)) == pytest.approx(50e3 + loss, rel=1e-14)
+    # the same loss in regeneration: 50 kW braking returns 50 kW minus the loss
+    assert float(motor.electrical_power_w(spec, 500.0, -100.0)) == pytest.approx(-50e3 + loss, rel=1e-14)
+    # standing still with no torque: no constant loss either
+    assert float(motor.electrical_power_w(spec, 0.0, 0.0)) == 0.0
+    # efficiency rises with load at a fixed speed up to where copper loss equals the fixed losses
+    tq = np.linspace(5.0, 300.0, 400)
+    eta = 500.0 * tq / motor.electrical_power_w(spec, 500.0, tq)
+    best = tq[np.argmax(eta)]
+    assert best == pytest.approx(np.sqrt((500.0 + 125.0 + 200.0) / 0.1), rel=0.01)
+
+
+def test_loss_model_needs_its_copper_coefficient():
+    from tractive.vehicle import Motor as MotorSpec
+
+    with pytest.raises(InvalidInputError, match="copper_loss_w_per_n2_m2 is required for motor.type = 'loss_model'"):
+        MotorSpec(type="loss_model", max_power_w=1e5, max_torque_n_m=300.0, max_speed_rad_per_s=1400.0)
+    with pytest.raises(InvalidInputError, match="iron_loss_w_per_rad_per_s"):
+        MotorSpec(type="loss_model", max_power_w=1e5, max_torque_n_m=300.0, max_speed_rad_per_s=1400.0,
+              copper_loss_w_per_n2_m2=0.1, iron_loss_w_per_rad_per_s=-1.0)

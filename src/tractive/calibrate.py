@@ -22,6 +22,10 @@ brackets):
   is reported beside it;
 - ``motor.efficiency_scale`` (``efficiency``): multiplier on the motor's efficiency model, the
   drivetrain-efficiency handle (the transmission and converter efficiencies stay as in the base);
+- ``motor.copper_loss_w_per_n2_m2`` (``copper``), ``motor.constant_loss_w`` (``constant_loss``):
+  the torque-dependent and the constant loss of a ``loss_model`` motor (load-dependent
+  efficiency). Its speed-dependent iron and windage losses are not offered: with a fixed gear
+  they act on battery power as A and C do, and the fit could not tell them apart;
 - ``regen.max_fraction`` (``regen``): the share of wheel braking power the motor takes;
 - ``regen.max_deceleration_m_per_s2`` (``regen_decel``): blended braking, the hardest braking the
   motor does alone (its braking force is at most mass times this; friction brakes beyond). A base
@@ -300,12 +304,13 @@ class Parameter:
     unit: str
     description: str
     determined_by: str
+    unset: float = math.inf  # what a vehicle that leaves it out has: no limit, or (losses) zero
 
     def value(self, vehicle: Vehicle) -> float:
-        """The vehicle's value (``inf`` for an optional limit the vehicle does not set)."""
+        """The vehicle's value (:attr:`unset` when the vehicle leaves it out)."""
         section, _, field = self.key.partition(".")
         value = getattr(getattr(vehicle, section), field)
-        return math.inf if value is None else float(value)
+        return self.unset if value is None else float(value)
 
 
 PARAMETERS: Mapping[str, Parameter] = MappingProxyType({p.key: p for p in (
@@ -319,6 +324,10 @@ PARAMETERS: Mapping[str, Parameter] = MappingProxyType({p.key: p for p in (
               "a run with acceleration and deceleration"),
     Parameter("motor.efficiency_scale", "efficiency", "", "multiplier on the motor's efficiency model",
               "a known road load (fix A, B, C from a coast-down) or a known regeneration share"),
+    Parameter("motor.copper_loss_w_per_n2_m2", "copper", "W/(N m)^2", "copper-loss coefficient k_c of a loss_model motor",
+              "runs with accelerations or braking of different strength (the loss grows with torque squared)", 0.0),
+    Parameter("motor.constant_loss_w", "constant_loss", "W", "constant loss C of a loss_model motor while it turns",
+              "runs with standstill and driving at several speeds (C acts like an auxiliary load that stops at rest)", 0.0),
     Parameter("regen.max_fraction", "regen", "", "share of wheel braking power taken by the motor",
               "a run with braking above the regeneration fade speed"),
     Parameter("regen.max_deceleration_m_per_s2", "regen_decel", "m/s^2",
@@ -398,6 +407,10 @@ def _scale_and_bounds(base: Vehicle, key: str) -> tuple[float, float, float]:
     if key == "motor.efficiency_scale":
         peak = base.motor.peak_efficiency
         return 1.0, 0.2, (1.0 / peak) * (1.0 - 1e-9) if peak is not None else 2.0
+    if key == "motor.copper_loss_w_per_n2_m2":
+        return max(abs(x0), 0.01), 0.0, 1e3
+    if key == "motor.constant_loss_w":
+        return max(abs(x0), 100.0), 0.0, 1e5
     if key == "regen.max_fraction":
         return 0.5, 0.0, 1.0
     if key == "regen.max_deceleration_m_per_s2":
@@ -624,7 +637,9 @@ def _why_no_effect(key: str) -> str:
             "regen.max_fraction": " (no braking with the motor in the runs)",
             "regen.max_deceleration_m_per_s2": " (no braking as hard as the limit in the runs)",
             "regen.fade_speed_m_per_s": " (no braking at low speed in the runs)",
-            "motor.efficiency_scale": " (the base motor's efficiency model does not use efficiency_scale)"}.get(key, "")
+            "motor.efficiency_scale": " (the base motor's efficiency model does not use efficiency_scale)",
+            "motor.copper_loss_w_per_n2_m2": " (the base motor is not a loss_model motor, or no torque in the runs)",
+            "motor.constant_loss_w": " (the base motor is not a loss_model motor)"}.get(key, "")
 
 
 def _advice_for_group(group: list[str]) -> str:

@@ -40,10 +40,10 @@ __all__ = ["VariantArrays", "pack_variants", "run_kernel", "SERIES_COLUMNS", "SU
  MTYPE, ECONST, KM, RA, AUX, QAS, SOC0, PDIS, PCHG, SOCMIN, SOCMAX,
  # layout of the variant's tables in its row of the table matrix: (offset, length) of each
  PF_X, PF_Y, PF_N, ST_W, ST_NW, ST_T, ST_NT, ST_E, OC_X, OC_Y, OC_N, RS_X, RS_Y, RS_N,
- RDEC) = range(47)
-N_PARAMS = 47
+ RDEC, KC, KI, KW, C0) = range(51)
+N_PARAMS = 51
 
-MOTOR_TYPE_CODES = {"constant_efficiency": 0, "power_fraction_map": 1, "speed_torque_map": 2, "pmdc": 3}
+MOTOR_TYPE_CODES = {"constant_efficiency": 0, "power_fraction_map": 1, "speed_torque_map": 2, "pmdc": 3, "loss_model": 4}
 
 # -- per-step outputs ------------------------------------------------------------------------------
 SERIES_COLUMNS = (
@@ -160,6 +160,10 @@ def _motor_electrical(p, tab, j, w, tq, p_shaft):
     if mtype == 3.0:
         current = tq / p[j, KM]
         return p_shaft + p[j, RA] * current * current
+    if mtype == 4.0:
+        aw = abs(w)
+        loss = p[j, KC] * tq * tq + p[j, KI] * aw + p[j, KW] * aw * aw * aw
+        return p_shaft + (loss + p[j, C0] if aw > 0.0 else loss)
     if mtype == 0.0:
         eta = p[j, ECONST]
     elif mtype == 1.0:
@@ -457,6 +461,10 @@ def _row(vehicle) -> np.ndarray:
     row[ECONST] = m.efficiency if m.efficiency is not None else 1.0
     row[KM] = m.motor_constant_v_s_per_rad if m.motor_constant_v_s_per_rad is not None else 1.0
     row[RA] = m.armature_resistance_ohm if m.armature_resistance_ohm is not None else 0.0
+    row[KC] = m.copper_loss_w_per_n2_m2 or 0.0
+    row[KI] = m.iron_loss_w_per_rad_per_s or 0.0
+    row[KW] = m.windage_loss_w_per_rad3_per_s3 or 0.0
+    row[C0] = m.constant_loss_w or 0.0
     row[AUX] = vehicle.auxiliary.power_w
     row[QAS] = b.capacity_ah * 3600.0
     row[SOC0] = b.start_soc

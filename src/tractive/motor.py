@@ -27,6 +27,7 @@ __all__ = [
     "back_emf_v",
     "terminal_voltage_v",
     "copper_loss_w",
+    "loss_model_loss_w",
     "inductor_power_w",
     "shaft_power_w",
     "steady_state_speed_rad_per_s",
@@ -147,20 +148,37 @@ def efficiency_by_speed_torque(speed_rad_per_s, torque_n_m, speed_axis_rad_per_s
             + (1 - fw) * ft * table[i, j + 1] + fw * ft * table[i + 1, j + 1])
 
 
+def loss_model_loss_w(speed_rad_per_s, torque_n_m, copper_loss_w_per_n2_m2, iron_loss_w_per_rad_per_s=0.0,
+                      windage_loss_w_per_rad3_per_s3=0.0, constant_loss_w=0.0):
+    """Motor and inverter loss ``k_c T^2 + k_i |omega| + k_w |omega|^3 + C`` [W] (C only while turning).
+
+    The loss model of Larminie and Lowry (*Electric Vehicle Technology Explained*, sec. 7.3):
+    copper loss with the square of torque, iron loss with speed, windage with its cube, and a
+    constant loss of the electronics. The same loss applies in motoring and regeneration.
+    """
+    w = np.abs(np.asarray(speed_rad_per_s, dtype=float))
+    tq = np.asarray(torque_n_m, dtype=float)
+    return (copper_loss_w_per_n2_m2 * tq * tq + iron_loss_w_per_rad_per_s * w + windage_loss_w_per_rad3_per_s3 * w**3
+            + np.where(w > 0.0, constant_loss_w, 0.0))
+
+
 def electrical_power_w(spec, speed_rad_per_s, torque_n_m):
     """Electrical power at the motor's terminals for a shaft operating point [W].
 
     ``spec`` is a motor description with the fields of :class:`tractive.vehicle.Motor`. For the
     efficiency models, motoring draws ``P_shaft / eta`` and regeneration returns
     ``P_shaft * eta`` (``eta`` scaled by ``efficiency_scale``); for the PMDC motor the loss is the
-    armature copper loss ``Ra (T / Km)^2`` in both directions (eqs. 9-11 at steady state).
-    The loss ``P_electrical - P_shaft`` is never negative.
+    armature copper loss ``Ra (T / Km)^2`` in both directions (eqs. 9-11 at steady state), for
+    the loss model :func:`loss_model_loss_w` in both directions. The loss ``P_electrical - P_shaft`` is never negative.
     """
     w = np.asarray(speed_rad_per_s, dtype=float)
     tq = np.asarray(torque_n_m, dtype=float)
     p_shaft = w * tq
     if spec.type == "pmdc":
         return p_shaft + copper_loss_w(armature_current_a(tq, spec.motor_constant_v_s_per_rad), spec.armature_resistance_ohm)
+    if spec.type == "loss_model":
+        return p_shaft + loss_model_loss_w(w, tq, spec.copper_loss_w_per_n2_m2, spec.iron_loss_w_per_rad_per_s or 0.0,
+                                           spec.windage_loss_w_per_rad3_per_s3 or 0.0, spec.constant_loss_w or 0.0)
     if spec.type == "constant_efficiency":
         eta = np.full(p_shaft.shape, spec.efficiency)
     elif spec.type == "power_fraction_map":

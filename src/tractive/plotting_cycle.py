@@ -254,7 +254,7 @@ def _motor_map_figure(plt, result, vehicle):
         fields = [(w, t_d, eta_d), (w, t_r, eta_r)]
         source = {"power_fraction_map": "efficiency by power fraction",
                   "constant_efficiency": "constant efficiency",
-                  "pmdc": "PMDC copper loss"}.get(motor.type, motor.type) + ", within the limits"
+                  "pmdc": "PMDC copper loss", "loss_model": "copper, iron, windage and constant losses"}.get(motor.type, motor.type) + ", within the limits"
     values = np.concatenate([np.ma.compressed(np.ma.masked_invalid(f[2])) for f in fields]) * 100.0
     lo, hi = float(values.min()), float(values.max())
     if hi - lo < 0.5:  # (nearly) constant efficiency: one band around the value, not rounding noise

@@ -107,13 +107,14 @@ class Transmission(Validated):
     efficiency: float = quantity("", gt=0.0, le=1.0, description="Efficiency in both directions of power flow")
 
 
-MOTOR_TYPES = ("constant_efficiency", "power_fraction_map", "speed_torque_map", "pmdc")
+MOTOR_TYPES = ("constant_efficiency", "power_fraction_map", "speed_torque_map", "pmdc", "loss_model")
 
 _MOTOR_REQUIRED = {
     "constant_efficiency": ("efficiency",),
     "power_fraction_map": ("power_fraction", "efficiency_by_power_fraction"),
     "speed_torque_map": ("map_speed_rad_per_s", "map_torque_n_m", "map_efficiency"),
     "pmdc": ("motor_constant_v_s_per_rad", "armature_resistance_ohm"),
+    "loss_model": ("copper_loss_w_per_n2_m2",),
 }
 
 
@@ -124,10 +125,15 @@ class Motor(Validated):
     ``type`` selects the efficiency model: ``constant_efficiency``; ``power_fraction_map``
     (efficiency against |shaft power| / peak power, as FASTSim's BEV motors);
     ``speed_torque_map`` (efficiency on a grid of speed and |torque|, bilinear); or ``pmdc``
-    (the paper's permanent-magnet DC motor, eqs. 9-11: loss ``Ra (T / Km)^2``). The same
-    efficiency applies in motoring (electrical = shaft / efficiency) and regeneration
+    (the paper's permanent-magnet DC motor, eqs. 9-11: loss ``Ra (T / Km)^2``); or
+    ``loss_model``, a physical loss model of motor and inverter, load- and speed-dependent
+    (Larminie and Lowry, *Electric Vehicle Technology Explained*, sec. 7.3):
+    ``P_loss = k_c T^2 + k_i omega + k_w omega^3 + C`` (copper, iron, windage, constant; ``C``
+    while the motor turns), the same loss in motoring and regeneration. For the efficiency models
+    the same efficiency applies in motoring (electrical = shaft / efficiency) and regeneration
     (electrical = shaft * efficiency). ``efficiency_scale`` multiplies the efficiency (a
-    calibration handle); the scaled efficiency must stay at or below 1.
+    calibration handle; not used by the physical pmdc and loss_model types); the scaled
+    efficiency must stay at or below 1.
     """
 
     section: ClassVar[str] = "motor"
@@ -155,6 +161,14 @@ class Motor(Validated):
                                                         description="PMDC motor constant Km (type pmdc), eqs. 9-10")
     armature_resistance_ohm: float | None = quantity("ohm", ge=0.0, default=None,
                                                      description="PMDC armature resistance Ra (type pmdc), eq. 11")
+    copper_loss_w_per_n2_m2: float | None = quantity("W/(N m)^2", ge=0.0, le=1e3, default=None,
+                                                     description="Copper loss k_c T^2 (type loss_model)")
+    iron_loss_w_per_rad_per_s: float | None = quantity("W/(rad/s)", ge=0.0, le=1e3, default=None,
+                                                       description="Iron loss k_i omega (type loss_model; default 0)")
+    windage_loss_w_per_rad3_per_s3: float | None = quantity("W/(rad/s)^3", ge=0.0, le=1.0, default=None,
+                                                            description="Windage loss k_w omega^3 (type loss_model; default 0)")
+    constant_loss_w: float | None = quantity("W", ge=0.0, le=1e5, default=None,
+                                             description="Constant loss C while the motor turns (type loss_model; default 0)")
     efficiency_scale: float = quantity("", gt=0.0, le=2.0, default=1.0, description="Multiplier on the efficiency (calibration)")
     converter_efficiency: float = quantity("", gt=0.0, le=1.0, default=1.0,
                                            description="Efficiency of the converter/inverter between battery and motor")
