@@ -42,6 +42,7 @@ from tractive.calibrate import (
     sample_power_w,
     standstill_power_w,
 )
+from tractive.cycles import load_cycle
 from tractive.errors import TractiveError
 from tractive.presets import load_vehicle
 from tractive.simulate import simulate
@@ -59,6 +60,8 @@ RUNS = {
 # limits and battery matter for the fit: road load, mass, regeneration share and auxiliary load are
 # fitted.
 DEFAULT_BASE = "tesla_model_3_rwd_2022"
+OTHER_CYCLES = ("wltc_class3b", "us06", "japan_10_15_mode", "artemis_urban", "artemis_rural", "artemis_motorway_130",
+                "la92", "nedc")
 KWH = 3.6e6
 
 
@@ -112,12 +115,23 @@ def main(argv=None) -> int:
     parser.add_argument("--aux-from-standstill", action="store_true",
                         help="hold the auxiliary load at the mean standstill power of the calibration runs "
                              "(at least 0 W) instead of fitting it")
+    parser.add_argument("--loss-model-motor", action="store_true",
+                        help="replace the base's motor by a loss_model motor with the same limits (copper loss "
+                             "0.05 W/(N m)^2 to start, no iron, windage or constant loss) and fit its copper loss too")
+    parser.add_argument("--other-cycles", action="store_true",
+                        help="also print the consumption of the car calibrated on all four runs on other built-in cycles")
     args = parser.parse_args(argv)
 
     try:
         runs = {name: read_measured_csv(args.data / file, name=name) for name, file in RUNS.items()}
         base = load_vehicle(args.base)
         params = [p for p in args.parameters.split(",") if p.strip()]
+        if args.loss_model_motor:
+            m = base.motor
+            base = base.replace(motor={"type": "loss_model", "max_power_w": m.max_power_w,
+                                       "max_torque_n_m": m.max_torque_n_m, "max_speed_rad_per_s": m.max_speed_rad_per_s,
+                                       "copper_loss_w_per_n2_m2": 0.05})
+            params.append("copper")
         if args.aux_from_standstill:
             params = [p for p in params if p.strip() not in ("aux", "auxiliary.power_w")]
 
@@ -168,6 +182,13 @@ def main(argv=None) -> int:
         err = np.abs(errors)
         print(f"\n  leave-one-out: mean |error| {err.mean():.2f} %, worst {err.max():.2f} % "
               "(goal: 2.5 % mean, 6 % worst)")
+        if args.other_cycles:
+            print("\n== the car calibrated on all four runs on other cycles (no measurements: a prediction)")
+            print(f"  {'cycle':<22} {'Wh/km':>8} {'regen/wheel braking':>20}")
+            for name in OTHER_CYCLES:
+                s = simulate(everything.vehicle, load_cycle(name), on_limit="continue").summary
+                recovered = s["regen_energy_j"] / -s["wheel_energy_negative_j"] if s["wheel_energy_negative_j"] else 0.0
+                print(f"  {name:<22} {s['consumption_wh_per_km']:>8.1f} {recovered:>20.2f}")
     except TractiveError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
