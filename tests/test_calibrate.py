@@ -486,3 +486,59 @@ def test_calibrate_command_line(true_vehicle, csv_runs, tmp_path, capsys):
     assert main(["calibrate", "--base", str(base_file), "--out", str(tmp_path / "x.toml"), "--measured", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "battery_current_a" in err and err.count("\n") == 1
+
+
+# -- checking a vehicle against measured runs (tractive validate --measured) -------------------------
+
+
+def test_validate_measured_reports_the_energy_error(true_vehicle, runs):
+    from tractive.calibrate import validate_measured
+
+    good = validate_measured(true_vehicle, runs)
+    assert [r["name"] for r in good["runs"]] == [r.name for r in runs]
+    # the vehicle that made the runs: only the 2 % current noise is left, which averages out
+    assert good["statistics"]["max_abs_energy_error_percent"] < 0.3
+    # 20 % more drag: each run's error is what the simulated terminal energy says, independently
+    draggy = true_vehicle.replace(**{"road_load.c_n_per_m2_per_s2": 1.2 * 0.42})
+    bad = validate_measured(draggy, runs)
+    for run, row in zip(runs, bad["runs"]):
+        measured = np.trapezoid(run.battery_power_w, run.time_s)
+        expected = 100.0 * (simulate(draggy, run.cycle).summary["battery_terminal_energy_j"] - measured) / measured
+        assert row["energy_error_percent"] > 1.0
+        assert row["energy_error_percent"] == pytest.approx(expected, abs=0.05)
+    errors = [abs(r["energy_error_percent"]) for r in bad["runs"]]
+    assert bad["statistics"]["mean_abs_energy_error_percent"] == pytest.approx(np.mean(errors))
+    assert bad["statistics"]["max_abs_energy_error_percent"] == pytest.approx(max(errors))
+
+
+def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, capsys):
+    from tractive.calibrate import MEASURED_REPORT_FILES
+    from tractive.cli import main
+
+    vehicle_file = true_vehicle.write_toml(tmp_path / "car.toml")
+    out = tmp_path / "report"
+    args = ["validate", "--vehicle", str(vehicle_file), "--current-sign", "discharge-negative", "--out", str(out)]
+    for p in csv_runs:
+        args += ["--measured", str(p)]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "|energy error|: mean" in text and "wrote 3 files" in text
+    assert sorted(p.name for p in out.iterdir()) == sorted(MEASURED_REPORT_FILES)
+    report = json.loads((out / "measured_validation.json").read_text())
+    assert report["statistics"]["n_runs"] == len(csv_runs)
+    before = (out / "measured_validation.csv").read_bytes()
+    # the report is there: refused without --force, and the files are kept
+    assert main(args) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (out / "measured_validation.csv").read_bytes() == before
+    # half of the pair is an error that says what is missing
+    assert main(["validate", "--vehicle", str(vehicle_file)]) == 2
+    assert "--measured" in capsys.readouterr().err
+    assert main(["validate", "--measured", str(csv_runs[0])]) == 2
+    assert "--vehicle" in capsys.readouterr().err
+    # a vehicle that cannot follow a run is named, with status 2
+    weak = true_vehicle.replace(**{"motor.max_power_w": 20e3}).write_toml(tmp_path / "weak.toml")
+    assert main(["validate", "--vehicle", str(weak), "--current-sign", "discharge-negative",
+                 "--measured", str(csv_runs[0])]) == 2
+    err = capsys.readouterr().err
+    assert "cannot follow" in err and "Traceback" not in err and err.count("\n") == 1

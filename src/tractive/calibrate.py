@@ -84,6 +84,10 @@ __all__ = [
     "calibrate",
     "evaluate_run",
     "calibrate_cli",
+    "validate_measured",
+    "validate_measured_cli",
+    "energy_traces",
+    "MEASURED_REPORT_FILES",
     "format_report",
     "sample_power_w",
     "standstill_power_w",
@@ -471,16 +475,21 @@ def _prepare(run: MeasuredRun, window_s: float) -> _Prepared:
     return _Prepared(run, idx, n, lengths, measured, scale)
 
 
-def _simulate_windows(vehicle: Vehicle, prep: _Prepared) -> np.ndarray:
+def _simulate_windows(vehicle: Vehicle, prep: _Prepared, fitting: bool = True) -> np.ndarray:
     from .simulate import simulate
 
     try:
         result = simulate(vehicle, prep.run.cycle, on_limit="error")
     except InfeasibleDemandError as exc:
+        reason = str(exc).split(". Use on_limit=")[0]
+        if fitting:
+            raise InvalidInputError(
+                f"measured run '{_printable(prep.run.name)}': the vehicle being fitted cannot follow the measured speed "
+                f"({reason}). The base vehicle's motor and battery limits must cover what the measured car did; raise "
+                "them in the base vehicle file") from None
         raise InvalidInputError(
-            f"measured run '{_printable(prep.run.name)}': the vehicle being fitted cannot follow the measured speed ({exc}). "
-            "The base vehicle's motor and battery limits must cover what the measured car did; raise them in "
-            "the base vehicle file") from None
+            f"measured run '{_printable(prep.run.name)}': vehicle '{_printable(vehicle.name)}' cannot follow the measured "
+            f"speed ({reason}); its motor and battery limits are below what the measured car did") from None
     step_power = result.timeseries["battery_power_w"].to_numpy()[1:]
     h = np.diff(prep.run.time_s)
     p = sample_power_w(step_power, h)
@@ -847,7 +856,7 @@ def evaluate_run(vehicle: Vehicle, run: MeasuredRun, *, window_s: float = DEFAUL
         raise InvalidInputError(f"run must be a MeasuredRun, got {type(run).__name__}")
     window_s = check_scalar("window_s", window_s, "s", gt=0.0)
     prep = _prepare(run, window_s)
-    return _run_metrics(prep, _simulate_windows(vehicle, prep))
+    return _run_metrics(prep, _simulate_windows(vehicle, prep, fitting=False))
 
 
 def _report(base, fitted, keys, x, se, se_classical, cov, at_bound, cond, preps, problem, window_s, fit, s2,
@@ -991,6 +1000,142 @@ def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", 
         click.echo(format_report(report))
         click.echo(f"  wrote {written}")
     return report
+
+
+#: Files that :func:`validate_measured_cli` writes into its output folder.
+MEASURED_REPORT_FILES = ("measured_validation.csv", "measured_validation.json", "measured_validation.png")
+
+
+def energy_traces(vehicle: Vehicle, run: MeasuredRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cumulative battery terminal energy of a measured run and of ``vehicle`` driving its trace [J].
+
+    Returns ``(time_s, measured_j, simulated_j)``, both integrated alike (trapezoids of the values
+    at the sample instants, see :func:`sample_power_w`).
+    """
+    from .simulate import simulate
+
+    h = np.diff(run.time_s)
+    sim = sample_power_w(simulate(vehicle, run.cycle, on_limit="error").timeseries["battery_power_w"].to_numpy()[1:], h)
+    meas = run.battery_power_w
+
+    def cumulative(p):
+        return np.concatenate([[0.0], np.cumsum(0.5 * (p[:-1] + p[1:]) * h)])
+
+    return run.time_s, cumulative(meas), cumulative(sim)
+
+
+def validate_measured(vehicle: Vehicle, runs: MeasuredRun | Iterable[MeasuredRun], *,
+                      window_s: float = DEFAULT_WINDOW_S) -> dict:
+    """How well ``vehicle`` predicts measured runs it was not necessarily fitted to.
+
+    Returns ``{"vehicle": name, "runs": [evaluate_run(...) per run], "statistics": {...}}`` with the
+    mean and largest absolute energy error (simulated minus measured terminal energy, in % of the
+    measured). A vehicle that cannot follow a measured trace is an :class:`InvalidInputError`.
+    """
+    if isinstance(runs, MeasuredRun):
+        runs = [runs]
+    runs = list(runs)
+    if not runs:
+        raise InvalidInputError("give at least one measured run (--measured FILE.csv)")
+    rows = [evaluate_run(vehicle, r, window_s=window_s) for r in runs]
+    errors = [abs(r["energy_error_percent"]) for r in rows if r["energy_error_percent"] is not None]
+    worst = max(rows, key=lambda r: abs(r["energy_error_percent"] or 0.0))
+    stats = {"n_runs": len(rows),
+             "mean_abs_energy_error_percent": float(np.mean(errors)) if errors else None,
+             "max_abs_energy_error_percent": float(max(errors)) if errors else None,
+             "max_abs_energy_error_at": worst["name"] if errors else None,
+             "mean_energy_error_percent": float(np.mean([r["energy_error_percent"] for r in rows
+                                                         if r["energy_error_percent"] is not None])) if errors else None}
+    return {"vehicle": vehicle.name, "window_s": window_s, "runs": rows, "statistics": stats}
+
+
+def _format_measured(result: dict) -> str:
+    lines = [f"  vehicle {result['vehicle']!r} against measured runs (energy error = simulated - measured)", "",
+             f"  {'run':<24} {'km':>7} {'measured kWh':>12} {'simulated kWh':>13} {'error %':>8} "
+             f"{'Wh/km meas':>10} {'Wh/km sim':>9} {'RMS W':>7}"]
+    for r in result["runs"]:
+        err = "-" if r["energy_error_percent"] is None else f"{r['energy_error_percent']:+.2f}"
+        wm = "-" if r["consumption_measured_wh_per_km"] is None else f"{r['consumption_measured_wh_per_km']:.1f}"
+        ws = "-" if r["consumption_simulated_wh_per_km"] is None else f"{r['consumption_simulated_wh_per_km']:.1f}"
+        lines.append(f"  {_printable(r['name'])[:24]:<24} {r['distance_m'] / 1e3:>7.2f} {r['energy_measured_j'] / 3.6e6:>12.4f} "
+                     f"{r['energy_simulated_j'] / 3.6e6:>13.4f} {err:>8} {wm:>10} {ws:>9} {r['rms_residual_w']:>7.0f}")
+    st = result["statistics"]
+    if st["mean_abs_energy_error_percent"] is not None:
+        lines += ["", f"  |energy error|: mean {st['mean_abs_energy_error_percent']:.2f} %, worst "
+                      f"{st['max_abs_energy_error_percent']:.2f} % ({_printable(st['max_abs_energy_error_at'])}), "
+                      f"bias {st['mean_energy_error_percent']:+.2f} %, {st['n_runs']} run(s)"]
+    return "\n".join(lines)
+
+
+def _plot_measured(vehicle: Vehicle, runs: list[MeasuredRun], result: dict, path: Path, overwrite: bool) -> Path:
+    from .plotting import _pyplot, _save
+
+    plt = _pyplot()
+    n = len(runs)
+    cols = min(n, 2)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 3.6 * rows), layout="constrained", squeeze=False)
+    for ax, run, row in zip(axes.ravel(), runs, result["runs"]):
+        t, meas, sim = energy_traces(vehicle, run)
+        ax.plot(t, meas / 3.6e6, color="k", linewidth=1.4, label="measured")
+        ax.plot(t, sim / 3.6e6, color="tab:red", linewidth=1.2, linestyle="--", label="simulated")
+        err = row["energy_error_percent"]
+        ax.set_title(f"{_printable(run.name)}" + ("" if err is None else f" ({err:+.2f} %)"), fontsize=10)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("battery energy [kWh]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    fig.suptitle(f"{_printable(vehicle.name)}: cumulative battery terminal energy", fontsize=11)
+    try:
+        return _save(fig, path, overwrite)
+    finally:
+        plt.close(fig)
+
+
+def validate_measured_cli(measured_paths, vehicle, out=None, current_sign: str = "discharge-positive",
+                          force: bool = False, as_json: bool = False, *, window_s: float = DEFAULT_WINDOW_S) -> dict:
+    """What ``tractive validate --vehicle V --measured F.csv ...`` does: predict every measured run
+    with the vehicle (preset name, TOML file or Vehicle), print the errors and, with ``out``, write
+    :data:`MEASURED_REPORT_FILES` there (existing files refused unless ``force``)."""
+    import click
+
+    from .io import _jsonable, atomic_write, prepare_output_dir, write_json
+    from .presets import load_vehicle
+
+    if isinstance(measured_paths, (str, os.PathLike)):
+        measured_paths = [measured_paths]
+    measured_paths = list(measured_paths or [])
+    if not measured_paths:
+        raise InvalidInputError("give at least one measured run (--measured FILE.csv)")
+    if vehicle is None:
+        raise InvalidInputError("give the vehicle to check against the measured runs (--vehicle PRESET or FILE.toml)")
+    _check_current_sign(current_sign)
+    folder = prepare_output_dir(out, MEASURED_REPORT_FILES, overwrite=force) if out is not None else None
+    v = load_vehicle(vehicle) if not isinstance(vehicle, Vehicle) else vehicle
+    runs = [read_measured_csv(p, current_sign=current_sign) for p in measured_paths]
+    names = [r.name for r in runs]
+    if len(set(names)) < len(names):
+        runs = [dataclasses.replace(r, name=f"{r.name} ({i + 1})") for i, r in enumerate(runs)]
+    result = validate_measured(v, runs, window_s=window_s)
+    written = []
+    if folder is not None:
+        import pandas as pd
+
+        table = pd.DataFrame(result["runs"])
+        written = [atomic_write(folder / MEASURED_REPORT_FILES[0],
+                                lambda fh: table.to_csv(fh, index=False, float_format="%.6g"), overwrite=force),
+                   write_json(result, folder / MEASURED_REPORT_FILES[1], overwrite=force),
+                   _plot_measured(v, runs, result, folder / MEASURED_REPORT_FILES[2], force)]
+    result = dict(result, written=[str(p) for p in written])
+    if as_json:
+        click.echo(json.dumps(_jsonable(result), indent=2))
+    else:
+        click.echo(_format_measured(result))
+        if written:
+            click.echo(f"  wrote {len(written)} files to {out}")
+    return result
 
 
 def _json_default(value):

@@ -14,7 +14,7 @@ import traceback
 import click
 
 from . import __version__
-from .errors import TractiveError
+from .errors import InvalidInputError, TractiveError
 
 __all__ = ["main", "cli"]
 
@@ -289,11 +289,27 @@ def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force
 
 @cli.command("validate")
 @click.option("--out", type=click.Path(file_okay=False), default=None,
-              help="Folder for validation.csv/.json/.png and consumption.csv.")
+              help="Folder for the report: validation.csv/.json/.png and consumption.csv, or with --measured "
+                   "measured_validation.csv/.json/.png.")
+@click.option("--vehicle", default=None, help="With --measured: the vehicle to check (preset name or TOML file).")
+@click.option("--measured", "measured", multiple=True, type=click.Path(dir_okay=False),
+              help="Measured run CSV (as for calibrate) to predict with --vehicle; repeat for more runs.")
+@click.option("--current-sign", type=click.Choice(["discharge-positive", "discharge-negative"]), default="discharge-positive",
+              show_default=True, help="With --measured: sign convention of battery_current_a in the files.")
+@click.option("--window", "window_s", type=float, default=10.0, show_default=True,
+              help="With --measured: window of the RMS residual [s].")
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON on stdout.")
-def validate_cmd(out, force, as_json):
-    """Run every preset against the reference figures the package ships (EPA 2022 test car list)."""
+def validate_cmd(out, vehicle, measured, current_sign, window_s, force, as_json):
+    """Run every preset against the reference figures the package ships (EPA 2022 test car list),
+    or, with --vehicle and --measured, predict measured runs with one vehicle and report the errors."""
+    if measured or vehicle is not None:
+        from .calibrate import validate_measured_cli
+
+        if not measured:
+            raise InvalidInputError("--vehicle checks a vehicle against measured runs: give them with --measured FILE.csv")
+        validate_measured_cli(list(measured), vehicle, out, current_sign, force, as_json, window_s=window_s)
+        return
     from .validate import validate_cli
 
     validate_cli(out, force, as_json)
