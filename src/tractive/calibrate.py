@@ -946,6 +946,16 @@ def format_report(report: dict) -> str:
     return "\n".join(lines)
 
 
+def _measured_paths(measured_paths) -> list:
+    """``--measured`` as a non-empty list of paths (one path alone is a list of one)."""
+    if isinstance(measured_paths, (str, os.PathLike)):
+        measured_paths = [measured_paths]
+    measured_paths = list(measured_paths or [])
+    if not measured_paths:
+        raise InvalidInputError("give at least one measured run (--measured FILE.csv)")
+    return measured_paths
+
+
 def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", force=False, as_json=False, *,
                   parameters=None, window_s: float = DEFAULT_WINDOW_S) -> dict:
     """What ``tractive calibrate`` does: read the runs, fit, write the vehicle file, print the report.
@@ -974,11 +984,7 @@ def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", 
 
     from .presets import load_vehicle
 
-    if isinstance(measured_paths, (str, os.PathLike)):
-        measured_paths = [measured_paths]
-    measured_paths = list(measured_paths or [])
-    if not measured_paths:
-        raise InvalidInputError("give at least one measured run (--measured FILE.csv)")
+    measured_paths = _measured_paths(measured_paths)
     if out is None:
         raise InvalidInputError("give the vehicle file to write (--out FITTED.toml)")
     out_path = Path(os.fspath(out))
@@ -1104,11 +1110,7 @@ def validate_measured_cli(measured_paths, vehicle, out=None, current_sign: str =
     from .io import _jsonable, atomic_write, prepare_output_dir, write_json
     from .presets import load_vehicle
 
-    if isinstance(measured_paths, (str, os.PathLike)):
-        measured_paths = [measured_paths]
-    measured_paths = list(measured_paths or [])
-    if not measured_paths:
-        raise InvalidInputError("give at least one measured run (--measured FILE.csv)")
+    measured_paths = _measured_paths(measured_paths)
     if vehicle is None:
         raise InvalidInputError("give the vehicle to check against the measured runs (--vehicle PRESET or FILE.toml)")
     _check_current_sign(current_sign)
