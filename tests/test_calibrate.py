@@ -531,6 +531,9 @@ def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, c
     assert main(args) == 2
     assert "--force" in capsys.readouterr().err
     assert (out / "measured_validation.csv").read_bytes() == before
+    # the files count discharge as negative: read the other way, the sign is caught
+    assert main(["validate", "--vehicle", str(vehicle_file), "--measured", str(csv_runs[0])]) == 2
+    assert "current sign is probably reversed" in capsys.readouterr().err
     # half of the pair is an error that says what is missing
     assert main(["validate", "--vehicle", str(vehicle_file)]) == 2
     assert "--measured" in capsys.readouterr().err

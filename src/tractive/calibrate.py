@@ -475,6 +475,16 @@ def _prepare(run: MeasuredRun, window_s: float) -> _Prepared:
     return _Prepared(run, idx, n, lengths, measured, scale)
 
 
+def _check_current_sign_of_run(prep: _Prepared, simulated_j: np.ndarray, who: str) -> None:
+    """Refuse a run that charges the battery on balance while the vehicle needs energy to drive it."""
+    measured, simulated = float(prep.measured_j.sum()), float(simulated_j.sum())
+    if measured < 0.0 < simulated and prep.run.distance_m > 0.0:
+        raise InvalidInputError(
+            f"measured run '{_printable(prep.run.name)}' charges the battery on balance ({measured / 3.6e6:.3g} kWh) while the "
+            f"{who} needs {simulated / 3.6e6:.3g} kWh to drive it: the current sign is probably reversed; "
+            "use current_sign='discharge-negative' (--current-sign discharge-negative)")
+
+
 def _simulate_windows(vehicle: Vehicle, prep: _Prepared, fitting: bool = True) -> np.ndarray:
     from .simulate import simulate
 
@@ -759,14 +769,8 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         x0[keys.index("regen.max_deceleration_m_per_s2")] = 0.5 * max(_hardest_deceleration(r) for r in runs)
     x0 = np.clip(x0, lower, upper)
 
-    sims0 = problem.simulated(x0)
-    for pr, s in zip(preps, sims0):
-        measured, simulated = float(pr.measured_j.sum()), float(s.sum())
-        if measured < 0.0 < simulated and pr.run.distance_m > 0.0:
-            raise InvalidInputError(
-                f"measured run '{_printable(pr.run.name)}' charges the battery on balance ({measured / 3.6e6:.3g} kWh) while the "
-                f"base vehicle needs {simulated / 3.6e6:.3g} kWh to drive it: the current sign is probably reversed; "
-                "use current_sign='discharge-negative' (--current-sign discharge-negative)")
+    for pr, s in zip(preps, problem.simulated(x0)):
+        _check_current_sign_of_run(pr, s, "base vehicle")
 
     signal = float(np.linalg.norm(problem.measured))
     _check_identifiable(keys, problem.jacobian(x0, scale, lower, upper), scale, signal, "at the base vehicle's values")
@@ -856,7 +860,9 @@ def evaluate_run(vehicle: Vehicle, run: MeasuredRun, *, window_s: float = DEFAUL
         raise InvalidInputError(f"run must be a MeasuredRun, got {type(run).__name__}")
     window_s = check_scalar("window_s", window_s, "s", gt=0.0)
     prep = _prepare(run, window_s)
-    return _run_metrics(prep, _simulate_windows(vehicle, prep, fitting=False))
+    simulated = _simulate_windows(vehicle, prep, fitting=False)
+    _check_current_sign_of_run(prep, simulated, "vehicle")
+    return _run_metrics(prep, simulated)
 
 
 def _report(base, fitted, keys, x, se, se_classical, cov, at_bound, cond, preps, problem, window_s, fit, s2,
