@@ -74,10 +74,26 @@ def atomic_write(path, write, *, overwrite: bool = False, mode: str = "w") -> Pa
     return path
 
 
-def _umask() -> int:
+def _read_umask() -> int:
+    """The process's umask, read without changing it where the system allows (Linux), else by
+    setting and restoring it once, at import, before any thread of the package runs."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+_UMASK = _read_umask()
+
+
+def _umask() -> int:
+    return _UMASK
 
 
 def _jsonable(value: Any) -> Any:
