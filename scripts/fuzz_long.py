@@ -739,8 +739,7 @@ def _check_numbers_match(cells: list[str] | None, values: np.ndarray, factor: fl
                 f"{what}: row {k + 1} holds {cell!r} but {v!r} was loaded")
 
 
-def check_cycle(cycle: Any, data: bytes) -> None:
-    """Invariants of a loaded DriveCycle, and agreement with a strict reading of the file."""
+def _cycle_invariants(cycle: Any) -> None:
     _expect(isinstance(cycle, DriveCycle), f"returned {type(cycle).__name__}, not a DriveCycle")
     t, v, g = cycle.time_s, cycle.speed_m_per_s, cycle.grade_rad
     _expect(t.ndim == v.ndim == g.ndim == 1 and t.size == v.size == g.size >= 2, "array shapes")
@@ -748,6 +747,61 @@ def check_cycle(cycle: Any, data: bytes) -> None:
     _expect(bool(np.all(np.isfinite(v)) and np.all(v >= 0)), "speed not finite and >= 0")
     _expect(bool(np.all(np.abs(g) < math.pi / 2)), "grade not within (-pi/2, pi/2)")
     _expect(math.isfinite(cycle.duration_s) and math.isfinite(cycle.distance_m), "duration or distance not finite")
+
+
+def _file_values(header, body, name) -> list[float] | None:
+    """The plain finite numbers of a column of the strict reading (None without that column)."""
+    cells = _column(header, body, name)
+    if cells is None:
+        return None
+    return [float(c) for c in cells if PLAIN_NUMBER.fullmatch(c) and math.isfinite(float(c))]
+
+
+def _expect_within(values: np.ndarray, file_values: list[float] | None, factor: float, what: str) -> None:
+    """Interpolated and averaged values stay within the range of the values in the file."""
+    if not file_values:
+        return
+    lo, hi = min(file_values) * factor, max(file_values) * factor
+    tol = 1e-9 * max(abs(lo), abs(hi), 1.0)
+    _expect(bool(np.all((values >= lo - tol) & (values <= hi + tol))),
+            f"{what}: repaired values leave the range {lo:g} to {hi:g} of the file's values")
+
+
+def check_cycle_repaired(cycle: Any, data: bytes) -> None:
+    """A cycle read with repair=True: the invariants; every time is one of the file's; speeds stay
+    within the range of the file's (a mean or an interpolation cannot leave it)."""
+    _cycle_invariants(cycle)
+    strict = _strict_rows(data)
+    if strict is None:
+        return
+    header, body = strict
+    times = _file_values(header, body, "time_s")
+    if times is not None:
+        allowed = set(times)
+        _expect(all(float(x) in allowed for x in cycle.time_s), "repair made up a time that is not in the file")
+    for name, factor in SPEED_COLUMNS.items():
+        if name in header:
+            _expect_within(cycle.speed_m_per_s, _file_values(header, body, name), factor, name)
+            break
+
+
+def check_measured_repaired(run: Any, data: bytes) -> None:
+    _expect(MeasuredRun is not None and isinstance(run, MeasuredRun), f"returned {type(run).__name__}")
+    check_cycle_repaired(run.cycle, data)
+    _expect(bool(np.all(np.isfinite(run.battery_voltage_v)) and np.all(run.battery_voltage_v > 0)), "voltage")
+    _expect(run.battery_voltage_v.size == run.time_s.size == run.battery_current_a.size, "lengths")
+    strict = _strict_rows(data)
+    if strict is None:
+        return
+    header, body = strict
+    _expect_within(run.battery_voltage_v, _file_values(header, body, "battery_voltage_v"), 1.0, "battery_voltage_v")
+    _expect_within(run.battery_current_a, _file_values(header, body, "battery_current_a"), 1.0, "battery_current_a")
+
+
+def check_cycle(cycle: Any, data: bytes) -> None:
+    """Invariants of a loaded DriveCycle, and agreement with a strict reading of the file."""
+    _cycle_invariants(cycle)
+    t, v, g = cycle.time_s, cycle.speed_m_per_s, cycle.grade_rad
     strict = _strict_rows(data)
     if strict is None:
         return
@@ -869,6 +923,11 @@ TARGETS: dict[str, Target] = {
     "measured_csv": Target("measured_csv", "csv", ".csv",
                            None if read_measured_csv is None else (lambda p, d: read_measured_csv(p)),
                            check_measured, measured_seeds),
+    "cycle_csv_repair": Target("cycle_csv_repair", "csv", ".csv", lambda p, d: read_cycle_csv(p, repair=True),
+                               check_cycle_repaired, cycle_seeds),
+    "measured_csv_repair": Target("measured_csv_repair", "csv", ".csv",
+                                  None if read_measured_csv is None else (lambda p, d: read_measured_csv(p, repair=True)),
+                                  check_measured_repaired, measured_seeds),
     "sweep_spec": Target("sweep_spec", "toml", SWEEP_SUFFIX,
                          None if SWEEP_LOADER is None else (lambda p, d: SWEEP_LOADER(p)),
                          _check_sweep, lambda: [Seed(f"sweep{i}", s) for i, s in enumerate(SWEEP_SEEDS)]),

@@ -545,3 +545,36 @@ def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, c
                  "--measured", str(csv_runs[0])]) == 2
     err = capsys.readouterr().err
     assert "cannot follow" in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_measured_run_repair_fills_the_electrical_columns(runs, tmp_path, capsys):
+    from tractive.cli import main
+
+    run = runs[0]
+    path = write_run(run, tmp_path / "logged.csv")
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    k = 101  # data row k is file line k + 1
+    cells = lines[k + 1].split(",")
+    cells[header.index("battery_current_a")] = "nan"
+    cells[header.index("battery_voltage_v")] = ""
+    lines[k + 1] = ",".join(cells)
+    lines.insert(k + 2, lines[k + 2])  # a repeated sample
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InvalidInputError, match="--repair"):
+        read_measured_csv(path)
+    fixed = read_measured_csv(path, repair=True)
+    np.testing.assert_array_equal(fixed.time_s, run.time_s)
+    keep = np.arange(run.time_s.size) != k
+    # (the file holds 12 significant digits)
+    np.testing.assert_allclose(fixed.battery_current_a[keep], run.battery_current_a[keep], rtol=1e-11, atol=1e-9)
+    # 1 Hz samples: the filled value is the mean of its neighbours
+    assert fixed.battery_current_a[k] == pytest.approx(0.5 * (run.battery_current_a[k - 1] + run.battery_current_a[k + 1]))
+    assert fixed.battery_voltage_v[k] == pytest.approx(0.5 * (run.battery_voltage_v[k - 1] + run.battery_voltage_v[k + 1]))
+    assert "filled 1 missing value(s) of 'battery_current_a'" in fixed.source and "merged 1 row(s)" in fixed.source
+    # the commands say on stderr what they changed
+    car = tmp_path / "car.toml"
+    load_vehicle("chevrolet_bolt_2017").write_toml(car)
+    assert main(["validate", "--vehicle", str(car), "--measured", str(path), "--repair"]) == 0
+    captured = capsys.readouterr()
+    assert "note: " in captured.err and "filled 1 missing value(s)" in captured.err and "|energy error|" in captured.out

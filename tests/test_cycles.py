@@ -619,3 +619,66 @@ def test_property_csv_round_trip(trace):
     np.testing.assert_array_equal(back.speed_m_per_s, c.speed_m_per_s)
     np.testing.assert_array_equal(back.grade_rad, c.grade_rad)
     assert back.name == "prop"
+
+
+# -- repair of logged traces ------------------------------------------------------------------------
+
+
+def _logged(tmp_path, rows, name="logged.csv", header="time_s,speed_kmh,grade"):
+    path = tmp_path / name
+    path.write_text(header + "\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def test_repair_restores_a_linear_trace(tmp_path):
+    """Holes and repeated rows in samples of a straight line: repair gives the line back exactly."""
+    t = np.arange(0.0, 21.0)
+    v = 3.0 + 1.5 * t   # km/h, linear in time: interpolation is exact
+    g = 0.01 + 0.001 * t
+    t, v, g = t.tolist(), v.tolist(), g.tolist()
+    rows = [f"{a!r},{b!r},{c!r}" for a, b, c in zip(t, v, g)]
+    rows[3] = f"{t[3]!r},,{g[3]!r}"                 # empty speed
+    rows[4] = f"{t[4]!r},NaN,{g[4]!r}"              # NaN speed next to it: a 3 s gap
+    rows[9] = f"{t[9]!r},{v[9]!r},null"             # missing grade
+    rows.insert(12, rows[11])                       # the logger wrote a sample twice
+    rows.insert(6, f",{v[5]!r},{g[5]!r}")           # a row without a time
+    cycle = read_cycle_csv(_logged(tmp_path, rows), repair=True)
+    np.testing.assert_array_equal(cycle.time_s, t)
+    np.testing.assert_allclose(cycle.speed_m_per_s, np.array(v) / 3.6, rtol=1e-14)
+    np.testing.assert_allclose(cycle.grade_rad, np.arctan(g), rtol=1e-14)
+    for part in ("dropped 1 row(s) without a time", "merged 1 row(s)", "filled 2 missing value(s) of 'speed_kmh'",
+                 "longest gap 3 s", "filled 1 missing value(s) of 'grade'"):
+        assert part in cycle.source
+    # a clean file is not touched and says nothing
+    clean = read_cycle_csv(_logged(tmp_path, [f"{a!r},{b!r},{c!r}" for a, b, c in zip(t, v, g)], "clean.csv"), repair=True)
+    assert clean.source == str(tmp_path / "clean.csv")
+
+
+def test_repeated_times_are_averaged(tmp_path):
+    cycle = read_cycle_csv(_logged(tmp_path, ["0,0", "1,10", "1,20", "1,", "2,30"], header="time_s,speed_kmh"), repair=True)
+    np.testing.assert_array_equal(cycle.time_s, [0.0, 1.0, 2.0])
+    np.testing.assert_allclose(cycle.speed_m_per_s * 3.6, [0.0, 15.0, 30.0])  # the empty cell does not count
+
+
+@pytest.mark.parametrize("rows, message", [
+    (["0,", "1,10", "2,20"], r"missing value in column 'speed_kmh' at row 1 \(line 2\) cannot be filled: no value before it"),
+    (["0,0", "1,10", "2,"], "no value after it"),
+    (["0,0", "1,", "2,", "9,", "10,20"], r"no value for 10 s from row 1 \(line 2\) to row 5 \(line 6\), longer than the 5 s"),
+    (["0,0", "2,10", "1,20"], "time_s goes back from 2 s at row 2.*does not reorder rows"),
+    (["0,", "1,", "2,"], "column 'speed_kmh' has no values"),
+    (["0,0", "1,fast", "2,20"], "non-numeric value 'fast' in column 'speed_kmh' at row 2"),
+])
+def test_repair_refuses_what_it_cannot_fill(tmp_path, rows, message):
+    with pytest.raises(InvalidInputError, match=message):
+        read_cycle_csv(_logged(tmp_path, rows, header="time_s,speed_kmh"), repair=True)
+
+
+def test_without_repair_a_gap_is_refused_and_repair_is_suggested(tmp_path):
+    path = _logged(tmp_path, ["0,0", "1,", "2,20"], header="time_s,speed_kmh")
+    with pytest.raises(InvalidInputError, match=r"empty cell in column 'speed_kmh' at row 2 \(line 3\); --repair"):
+        read_cycle_csv(path)
+    with pytest.raises(InvalidInputError, match="max_gap_s"):
+        read_cycle_csv(path, repair=True, max_gap_s=0.0)
+    assert read_cycle_csv(path, repair=True, max_gap_s=2.0).speed_m_per_s[1] == pytest.approx(10 / 3.6)
+    with pytest.raises(InvalidInputError, match="longer than the 1 s repair fills"):
+        read_cycle_csv(path, repair=True, max_gap_s=1.0)

@@ -63,8 +63,8 @@ from typing import Any
 
 import numpy as np
 
-from .cycles import (DriveCycle, _check_input_file, _cycle_from_table, _numbers, _read_only, _read_table, _vector,
-                     _where)
+from .cycles import (DEFAULT_MAX_GAP_S, DriveCycle, _check_input_file, _cycle_from_table, _numbers, _read_only,
+                     _read_table, _repair_frame, _repaired_source, _vector, _where)
 from .errors import InfeasibleDemandError, InvalidInputError
 from .validation import as_finite_array, check_scalar, suggest
 from .validation import printable as _printable
@@ -228,7 +228,7 @@ def _check_current_sign(current_sign: Any) -> str:
 
 
 def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "discharge-positive",
-                      name: str | None = None) -> MeasuredRun:
+                      name: str | None = None, *, repair: bool = False, max_gap_s: float = DEFAULT_MAX_GAP_S) -> MeasuredRun:
     """Read a measured run from a CSV file.
 
     Columns (matched ignoring case and surrounding spaces; others are ignored): ``time_s``
@@ -245,6 +245,10 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
         for loggers that count discharge current as negative; the current is then negated.
     name
         Name of the run (default: the file name without its extension).
+    repair, max_gap_s
+        Clean a logged file first, as :func:`~tractive.cycles.read_cycle_csv` does (rows without
+        a time dropped, repeated times merged, gaps up to ``max_gap_s`` interpolated, for the
+        voltage and current too); what changed is appended to the run's ``source``.
 
     Raises
     ------
@@ -269,7 +273,12 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
                                     f"{found}); a measured run needs time_s, a speed column and "
                                     f"{', '.join(MEASURED_COLUMNS)}")
     run_name = p.stem if name is None else name
-    cycle = _cycle_from_table(frame, label=label, name=run_name, source=str(p))
+    source = str(p)
+    if repair:
+        max_gap_s = check_scalar("max_gap_s", max_gap_s, "s", gt=0.0)
+        frame, notes = _repair_frame(frame, label, MEASURED_COLUMNS, max_gap_s)
+        source = _repaired_source(source, notes)
+    cycle = _cycle_from_table(frame, label=label, name=run_name, source=source)
     # the same rows as the cycle reader keeps: lines whose cells are all blank are skipped
     blank = np.ones(len(frame), dtype=bool)
     for col in frame.columns:
@@ -291,7 +300,7 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
         current = -current
     return MeasuredRun(name=run_name, time_s=cycle.time_s, speed_m_per_s=cycle.speed_m_per_s,
                        battery_voltage_v=voltage, battery_current_a=current, grade_rad=cycle.grade_rad,
-                       source=str(p))
+                       source=source)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -962,8 +971,18 @@ def _measured_paths(measured_paths) -> list:
     return measured_paths
 
 
+def _read_runs(measured_paths, current_sign: str, repair: bool) -> list[MeasuredRun]:
+    """Read the ``--measured`` files; with ``repair``, say on stderr what was changed in each."""
+    from .cli import note_repairs
+
+    runs = [read_measured_csv(p, current_sign=current_sign, repair=repair) for p in measured_paths]
+    for r in runs:
+        note_repairs(r.source)
+    return runs
+
+
 def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", force=False, as_json=False, *,
-                  parameters=None, window_s: float = DEFAULT_WINDOW_S) -> dict:
+                  parameters=None, window_s: float = DEFAULT_WINDOW_S, repair: bool = False) -> dict:
     """What ``tractive calibrate`` does: read the runs, fit, write the vehicle file, print the report.
 
     Parameters
@@ -982,6 +1001,8 @@ def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", 
         Print the report as JSON instead of a table (``--json``).
     parameters, window_s
         As for :func:`calibrate`.
+    repair
+        Clean the files first (:func:`read_measured_csv` ``repair``); what changed is printed on stderr.
 
     Returns the report (with ``out`` added). Raises :class:`InvalidInputError` (exit status 2)
     for bad input, before any fitting when ``out`` exists without ``force``.
@@ -1002,7 +1023,7 @@ def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", 
         raise InvalidInputError(f"folder {out_path.parent} of --out does not exist")
     _check_current_sign(current_sign)
     vehicle = load_vehicle(base) if not isinstance(base, Vehicle) else base
-    runs = [read_measured_csv(p, current_sign=current_sign) for p in measured_paths]
+    runs = _read_runs(measured_paths, current_sign, repair)
     result = calibrate(runs, vehicle, parameters=parameters, window_s=window_s)
     written = result.vehicle.write_toml(out_path, overwrite=force)
     report = dict(result.report, out=str(written))
@@ -1107,7 +1128,8 @@ def _plot_measured(vehicle: Vehicle, runs: list[MeasuredRun], result: dict, path
 
 
 def validate_measured_cli(measured_paths, vehicle, out=None, current_sign: str = "discharge-positive",
-                          force: bool = False, as_json: bool = False, *, window_s: float = DEFAULT_WINDOW_S) -> dict:
+                          force: bool = False, as_json: bool = False, *, window_s: float = DEFAULT_WINDOW_S,
+                          repair: bool = False) -> dict:
     """What ``tractive validate --vehicle V --measured F.csv ...`` does: predict every measured run
     with the vehicle (preset name, TOML file or Vehicle), print the errors and, with ``out``, write
     :data:`MEASURED_REPORT_FILES` there (existing files refused unless ``force``)."""
@@ -1122,7 +1144,7 @@ def validate_measured_cli(measured_paths, vehicle, out=None, current_sign: str =
     _check_current_sign(current_sign)
     folder = prepare_output_dir(out, MEASURED_REPORT_FILES, overwrite=force) if out is not None else None
     v = load_vehicle(vehicle) if not isinstance(vehicle, Vehicle) else vehicle
-    runs = [read_measured_csv(p, current_sign=current_sign) for p in measured_paths]
+    runs = _read_runs(measured_paths, current_sign, repair)
     names = [r.name for r in runs]
     if len(set(names)) < len(names):
         runs = [dataclasses.replace(r, name=f"{r.name} ({i + 1})") for i, r in enumerate(runs)]

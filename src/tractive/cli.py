@@ -162,14 +162,26 @@ def cycles_cmd(as_json):
         click.echo(f"{r.name:<22} {r.duration_s:>10.0f} {r.distance_m / 1e3:>11.3f} {r.max_speed_m_per_s * 3.6:>8.1f}  {r.phases}")
 
 
-def _load_cycle_arg(value: str):
+def _load_cycle_arg(value: str, repair: bool = False):
     from pathlib import Path
 
     from .cycles import load_cycle, read_cycle_csv
 
     if value.lower().endswith(".csv") or Path(value).is_file():
-        return read_cycle_csv(value)
+        cycle = read_cycle_csv(value, repair=repair)
+        note_repairs(cycle.source)
+        return cycle
     return load_cycle(value)
+
+
+def note_repairs(source: str) -> None:
+    """Say on stderr what ``--repair`` changed in a file (its ``source`` carries the list)."""
+    if "(repaired: " in source:
+        click.echo(f"note: {source}", err=True)
+
+
+_REPAIR_HELP = ("Clean a logged CSV first: drop rows without a time, merge repeated times, fill gaps of up to 5 s by "
+                "linear interpolation (reported on stderr; see docs/cycles.md).")
 
 
 def _load_vehicle_arg(value: str):
@@ -208,12 +220,13 @@ def _format_simulation(s: dict) -> str:
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
-def simulate_cmd(vehicle_arg, cycle_arg, out, fmt, on_limit, initial_soc, force, no_figures, as_json):
+@click.option("--repair", is_flag=True, help=_REPAIR_HELP)
+def simulate_cmd(vehicle_arg, cycle_arg, out, fmt, on_limit, initial_soc, force, no_figures, as_json, repair):
     """Simulate a vehicle over a drive cycle: battery energy, Wh/km, SOC."""
     from .simulate import simulate
 
     vehicle = _load_vehicle_arg(vehicle_arg)
-    cycle = _load_cycle_arg(cycle_arg)
+    cycle = _load_cycle_arg(cycle_arg, repair)
     result = simulate(vehicle, cycle, on_limit=on_limit, initial_soc=initial_soc)
     written = result.save(out, overwrite=force, figures=not no_figures, fmt=fmt) if out else []
     if as_json:
@@ -231,12 +244,13 @@ def simulate_cmd(vehicle_arg, cycle_arg, out, fmt, on_limit, initial_soc, force,
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Folder for range.json and soc_trace.csv.")
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
-def range_cmd(vehicle_arg, cycle_arg, on_limit, out, force, as_json):
+@click.option("--repair", is_flag=True, help=_REPAIR_HELP)
+def range_cmd(vehicle_arg, cycle_arg, on_limit, out, force, as_json, repair):
     """Range from a full pack to the end of the SOC window, and the regulatory shortcut beside it."""
     from .io import atomic_write, prepare_output_dir, write_json
     from .range import estimate_range
 
-    result = estimate_range(_load_vehicle_arg(vehicle_arg), _load_cycle_arg(cycle_arg), on_limit=on_limit)
+    result = estimate_range(_load_vehicle_arg(vehicle_arg), _load_cycle_arg(cycle_arg, repair), on_limit=on_limit)
     s = result.summary
     if out:
         folder = prepare_output_dir(out, ["range.json", "soc_trace.csv"], overwrite=force)
@@ -279,12 +293,14 @@ def vehicles_cmd(as_json):
 @click.option("--window", "window_s", type=float, default=10.0, show_default=True, help="Energy-window length of the fit [s].")
 @click.option("--force", is_flag=True, help="Replace the output file if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
-def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force, as_json):
+@click.option("--repair", is_flag=True, help=_REPAIR_HELP)
+def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force, as_json, repair):
     """Fit road load, mass, regeneration and auxiliary load to measured runs; write a vehicle file."""
     from .calibrate import calibrate_cli
 
     keys = [p.strip() for p in parameters.split(",") if p.strip()] if parameters else None
-    calibrate_cli(list(measured), base, out, current_sign, force, as_json, parameters=keys, window_s=window_s)
+    calibrate_cli(list(measured), base, out, current_sign, force, as_json, parameters=keys, window_s=window_s,
+                  repair=repair)
 
 
 @cli.command("validate")
@@ -300,7 +316,8 @@ def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force
               help="With --measured: window of the RMS residual [s].")
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON on stdout.")
-def validate_cmd(out, vehicle, measured, current_sign, window_s, force, as_json):
+@click.option("--repair", is_flag=True, help="With --measured: " + _REPAIR_HELP)
+def validate_cmd(out, vehicle, measured, current_sign, window_s, force, as_json, repair):
     """Run every preset against the reference figures the package ships (EPA 2022 test car list),
     or, with --vehicle and --measured, predict measured runs with one vehicle and report the errors."""
     if measured or vehicle is not None:
@@ -308,7 +325,8 @@ def validate_cmd(out, vehicle, measured, current_sign, window_s, force, as_json)
 
         if not measured:
             raise InvalidInputError("--vehicle checks a vehicle against measured runs: give them with --measured FILE.csv")
-        validate_measured_cli(list(measured), vehicle, out, current_sign, force, as_json, window_s=window_s)
+        validate_measured_cli(list(measured), vehicle, out, current_sign, force, as_json, window_s=window_s,
+                              repair=repair)
         return
     from .validate import validate_cli
 

@@ -569,8 +569,15 @@ def _speed_text(column: str, value_m_per_s: float) -> str:
 _PLAIN_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 
 
-def _numbers(frame: pd.DataFrame, column: str, label: str) -> np.ndarray:
-    """Cells of ``column`` as finite floats; the first bad cell is reported with its row."""
+#: Cells that ``repair`` reads as a missing value (compared ignoring case): empty, NaN, NA, null.
+MISSING_CELLS = ("", "nan", "na", "n/a", "null", "none")
+
+
+def _numbers(frame: pd.DataFrame, column: str, label: str, *, missing_as_nan: bool = False) -> np.ndarray:
+    """Cells of ``column`` as finite floats; the first bad cell is reported with its row.
+
+    With ``missing_as_nan`` the cells of :data:`MISSING_CELLS` become NaN instead of an error.
+    """
     cells = [str(s).strip() for s in frame[column].to_numpy(dtype=object)]
     name = printable(column, 40)
     parsed = []
@@ -582,19 +589,112 @@ def _numbers(frame: pd.DataFrame, column: str, label: str) -> np.ndarray:
                 continue
             raise InvalidInputError(f"{label}: value {cell[:40]!r} in column '{name}' at {_where(idx)} is beyond the "
                                     "range of a float (infinite)")
+        if missing_as_nan and cell.lower() in MISSING_CELLS:
+            parsed.append(math.nan)
+            continue
+        hint = "; --repair (repair=True) cleans gaps in logged data" if not missing_as_nan else ""
         if cell == "":
-            raise InvalidInputError(f"{label}: empty cell in column '{name}' at {_where(idx)}")
+            raise InvalidInputError(f"{label}: empty cell in column '{name}' at {_where(idx)}{hint}")
         try:
             v = float(cell)
         except ValueError:
             v = None
         if v is not None and math.isnan(v):
-            raise InvalidInputError(f"{label}: NaN (missing value) in column '{name}' at {_where(idx)}")
+            raise InvalidInputError(f"{label}: NaN (missing value) in column '{name}' at {_where(idx)}{hint}")
         if v is not None and math.isinf(v):
             raise InvalidInputError(f"{label}: infinite value {cell[:40]!r} in column '{name}' at {_where(idx)}")
         raise InvalidInputError(f"{label}: non-numeric value {cell[:40]!r} in column '{name}' at {_where(idx)}; "
                                 "expected a plain decimal number such as 12.5 or 1e-3")
     return np.array(parsed, dtype=float)
+
+
+#: Longest gap [s] (between the samples on either side) that ``repair`` fills by interpolation.
+DEFAULT_MAX_GAP_S = 5.0
+
+
+def _repair_frame(frame: pd.DataFrame, label: str, extra_columns=(), max_gap_s: float = DEFAULT_MAX_GAP_S):
+    """Clean a logged table before it is parsed: the rows it keeps, and one note per kind of change.
+
+    Of the columns a trace uses (time, speed, grade and ``extra_columns``): a row without a time
+    is dropped; rows that repeat the time of the row before are merged into one, each column the
+    mean of its values there; a missing cell (:data:`MISSING_CELLS`) is filled by linear
+    interpolation in time when the samples on either side are at most ``max_gap_s`` apart. Rows
+    are never reordered, and a gap at the start or the end, a longer gap or a column without any
+    value is refused. Other columns are dropped; problems it does not handle (a missing column,
+    text in a cell, ...) are left for the parser to report.
+    """
+    columns = {str(c).strip().lower(): c for c in frame.columns}
+    renamed = [m.group(1) for m in (re.fullmatch(r"(.+)\.\d+", k) for k in columns) if m and m.group(1) in columns]
+    if TIME_COLUMN not in columns or len(columns) != len(frame.columns) or renamed:
+        return frame, []  # the parser says what is wrong with the header
+    keep = [TIME_COLUMN] + [c for c in (*SPEED_COLUMNS, *GRADE_COLUMNS, *extra_columns) if c in columns]
+    data = {k: _numbers(frame, columns[k], label, missing_as_nan=True) for k in keep}
+    idx = frame.index.to_numpy()
+    notes = []
+    has_time = ~np.isnan(data[TIME_COLUMN])
+    others = np.zeros(idx.size, dtype=bool)
+    for k in keep[1:]:
+        others |= ~np.isnan(data[k])
+    dropped = ~has_time & others  # (rows with nothing at all are blank lines, skipped as always)
+    if dropped.any():
+        notes.append(f"dropped {int(dropped.sum())} row(s) without a time (first at {_where(idx[dropped][0])})")
+    idx = idx[has_time]
+    data = {k: v[has_time] for k, v in data.items()}
+    t = data[TIME_COLUMN]
+    if t.size == 0:
+        return frame.iloc[0:0][[columns[k] for k in keep]], notes
+    step = np.diff(t)
+    if (step < 0).any():
+        i = int(np.argmax(step < 0))
+        raise InvalidInputError(f"{label}: {TIME_COLUMN} goes back from {t[i]:g} s at {_where(idx[i])} to "
+                                f"{t[i + 1]:g} s at {_where(idx[i + 1])}; repair merges repeated times and fills "
+                                "gaps but does not reorder rows")
+    starts = np.flatnonzero(np.r_[True, step > 0])
+    if starts.size < t.size:
+        groups = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, t.size]))
+        for k in keep[1:]:
+            v = data[k]
+            ok = ~np.isnan(v)
+            total = np.bincount(groups, weights=np.where(ok, v, 0.0), minlength=starts.size)
+            count = np.bincount(groups, weights=ok.astype(float), minlength=starts.size)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                data[k] = np.where(count > 0, total / np.where(count > 0, count, 1.0), np.nan)
+        repeated = int(t.size - starts.size)
+        first = int(np.flatnonzero(np.diff(groups) == 0)[0]) + 1
+        notes.append(f"merged {repeated} row(s) that repeat the time of the row before (first at {_where(idx[first])}; "
+                     "values averaged)")
+        data[TIME_COLUMN] = t[starts]
+        idx = idx[starts]
+        t = data[TIME_COLUMN]
+    for k in keep[1:]:
+        v = data[k]
+        miss = np.isnan(v)
+        if not miss.any():
+            continue
+        name = printable(columns[k], 40)
+        if miss.all():
+            raise InvalidInputError(f"{label}: column '{name}' has no values to fill its gaps from")
+        if miss[0] or miss[-1]:
+            i = 0 if miss[0] else t.size - 1
+            raise InvalidInputError(f"{label}: missing value in column '{name}' at {_where(idx[i])} cannot be filled: "
+                                    f"no value {'before' if miss[0] else 'after'} it")
+        good = np.flatnonzero(~miss)
+        after = good[np.searchsorted(good, np.flatnonzero(miss))]
+        before = good[np.searchsorted(good, np.flatnonzero(miss)) - 1]
+        gaps = t[after] - t[before]
+        worst = int(np.argmax(gaps))
+        if gaps[worst] > max_gap_s:
+            raise InvalidInputError(f"{label}: column '{name}' has no value for {gaps[worst]:g} s from {_where(idx[before[worst]])} "
+                                    f"to {_where(idx[after[worst]])}, longer than the {max_gap_s:g} s repair fills")
+        v[miss] = np.interp(t[miss], t[good], v[good])
+        notes.append(f"filled {int(miss.sum())} missing value(s) of '{name}' by linear interpolation in time "
+                     f"(longest gap {gaps[worst]:g} s)")
+    repaired = pd.DataFrame({columns[k]: [repr(float(x)) for x in data[k]] for k in keep}, index=idx)
+    return repaired, notes
+
+
+def _repaired_source(source: str, notes: list) -> str:
+    return f"{source} (repaired: {'; '.join(notes)})" if notes else source
 
 
 def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.ndarray) -> np.ndarray:
@@ -709,9 +809,10 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
     if not (step > 0).all():
         i = int(np.argmax(~(step > 0)))
         what = "repeats" if time[i + 1] == time[i] else "is before"
+        hint = "; --repair (repair=True) merges repeated times" if time[i + 1] == time[i] else ""
         raise InvalidInputError(
             f"{label}: {TIME_COLUMN} must increase: {time[i + 1]:g} s at {_where(idx[i + 1])} "
-            f"{what} {time[i]:g} s at {_where(idx[i])}"
+            f"{what} {time[i]:g} s at {_where(idx[i])}{hint}"
         )
 
     main = speed_cols[0]
@@ -765,7 +866,8 @@ def _check_input_file(p: Path, label: str) -> None:
         raise InvalidInputError(f"{label} is a directory, not a CSV file")
 
 
-def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None) -> DriveCycle:
+def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, repair: bool = False,
+                   max_gap_s: float = DEFAULT_MAX_GAP_S) -> DriveCycle:
     """Read a speed trace from a CSV file.
 
     Columns (names are matched ignoring case and surrounding spaces; other columns are ignored):
@@ -783,6 +885,10 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None) -> Dri
 
     Blank lines are skipped. ``name`` defaults to the file name without its extension.
 
+    ``repair=True`` cleans a logged trace first (rows without a time dropped, repeated times
+    merged, missing cells filled by linear interpolation over gaps up to ``max_gap_s``; see
+    ``docs/cycles.md``); what it changed is appended to the cycle's ``source``.
+
     Raises
     ------
     InvalidInputError
@@ -799,7 +905,11 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None) -> Dri
     _check_input_file(p, label)
     if name is None:
         name = p.stem
-    return _parse_cycle(p, label=label, name=name, source=str(p))
+    if not repair:
+        return _parse_cycle(p, label=label, name=name, source=str(p))
+    max_gap_s = check_scalar("max_gap_s", max_gap_s, "s", gt=0.0)
+    frame, notes = _repair_frame(_read_table(p, label), label, max_gap_s=max_gap_s)
+    return _cycle_from_table(frame, label=label, name=name, source=_repaired_source(str(p), notes))
 
 
 def write_cycle_csv(cycle: DriveCycle, path: str | os.PathLike[str], overwrite: bool = False) -> Path:
