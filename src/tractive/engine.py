@@ -211,7 +211,7 @@ def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, out):
         if p[j, RFADE] > 0.0:
             share *= min(max(abs(v_mean) / p[j, RFADE], 0.0), 1.0)
         # blended braking: the motor brakes the vehicle's mass by at most RDEC, friction does the rest
-        p_brake = max(p_wheel, -p[j, RDEC] * p[j, M] * abs(v_mean))
+        p_brake = p_wheel if p[j, RDEC] == np.inf else max(p_wheel, -p[j, RDEC] * p[j, M] * abs(v_mean))
         regen_limit = min(p[j, PREG], p[j, TREG] * w_m)
         p_shaft = max(p_brake * share * eta_t, -regen_limit)
     tq, p_elec, p_dc = _dc_side(p, tab, j, w_m, p_shaft)
