@@ -169,7 +169,8 @@ def electrical_power_w(spec, speed_rad_per_s, torque_n_m):
     efficiency models, motoring draws ``P_shaft / eta`` and regeneration returns
     ``P_shaft * eta`` (``eta`` scaled by ``efficiency_scale``); for the PMDC motor the loss is the
     armature copper loss ``Ra (T / Km)^2`` in both directions (eqs. 9-11 at steady state), for
-    the loss model :func:`loss_model_loss_w` in both directions. The loss ``P_electrical - P_shaft`` is never negative.
+    the loss model :func:`loss_model_loss_w` in both directions. The loss
+    ``P_electrical - P_shaft`` is never negative.
     """
     w = np.asarray(speed_rad_per_s, dtype=float)
     tq = np.asarray(torque_n_m, dtype=float)
