@@ -49,3 +49,22 @@ def test_kernel_steps_equal_the_component_functions(motor):
     soc = ts["soc"].to_numpy()
     soc_mid = soc + 0.5 * ts["battery_current_a"].to_numpy() * h / (vehicle.battery.capacity_ah * 3600.0)
     np.testing.assert_allclose(emf, vehicle.battery.emf_at(soc_mid), rtol=1e-10)
+
+
+@pytest.mark.parametrize("preset", ["chevrolet_bolt_2017", "nissan_leaf_2013_measured_cells"])
+def test_direct_battery_step_equals_the_fixed_point(preset):
+    """The quadratic within one piece of the OCV table gives the fixed point's current, EMF, R."""
+    from tractive import engine
+
+    arrays = engine.pack_variants([load_vehicle(preset)])
+    p, tab = arrays.params, arrays.tables
+    rs_y, rs_n = int(p[0, engine.RS_Y]), int(p[0, engine.RS_N])
+    flat_r = bool(np.all(tab[0, rs_y:rs_y + rs_n] == tab[0, rs_y]))
+    rng = np.random.default_rng(5)
+    soc = np.concatenate([rng.uniform(-0.05, 1.05, 400), tab[0, int(p[0, engine.OC_X]):][:int(p[0, engine.OC_N])]])
+    for s in soc:
+        for p_term in (-150e3, -20e3, -1.0, 0.0, 1.0, 30e3, 150e3, 2e6):
+            for h in (0.1, 1.0, 7.0):
+                direct = engine._battery(p, tab, 0, s, p_term, h, flat_r)
+                fixed = engine._battery_fixed_point(p, tab, 0, s, p_term, h)
+                np.testing.assert_allclose(direct, fixed, rtol=1e-12, atol=1e-12)

@@ -13,8 +13,10 @@ The per-step physics below is the scalar form of the component functions
 against independent calculations.
 
 Battery within a step: the EMF and resistance are taken at the step's mid-step SOC, which itself
-depends on the step's current; each step iterates that to a fixed point (change below 1e-13 in
-SOC, a few iterations).
+depends on the step's current. With a constant resistance and the mid-step SOC in the same linear
+piece of the OCV table as the step's start, that is a quadratic in the current, solved directly;
+otherwise the step iterates the mid-step SOC to a fixed point (change below 1e-13 in SOC, a few
+iterations).
 
 Parameters are packed into a float matrix, one row per variant (:class:`VariantArrays`), and
 tables (motor maps, OCV and resistance against SOC) into padded arrays with their lengths.
@@ -182,8 +184,67 @@ def _dc_side(p, tab, j, w_m, p_shaft):
     return tq, p_elec, p_dc
 
 
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _battery_fixed_point(p, tab, j, soc, p_term, h):
+    """(current, EMF, resistance) of the step by iterating the mid-step SOC to a fixed point."""
+    q = p[j, QAS]
+    soc_mid = soc
+    ocx, ocy, ocn = int(p[j, OC_X]), int(p[j, OC_Y]), int(p[j, OC_N])
+    rsx, rsy, rsn = int(p[j, RS_X]), int(p[j, RS_Y]), int(p[j, RS_N])
+    emf = 0.0
+    res = 0.0
+    current = 0.0
+    for _ in range(30):
+        emf = _interp(soc_mid, tab, j, ocx, ocy, ocn)
+        res = _interp(soc_mid, tab, j, rsx, rsy, rsn)
+        disc = emf * emf - 4.0 * res * p_term
+        if disc < 0.0:
+            current = emf / (2.0 * res)  # the most the battery can give; the step is over its limit
+        else:
+            current = 2.0 * p_term / (emf + math.sqrt(disc))
+        new_mid = soc - 0.5 * current * h / q
+        if abs(new_mid - soc_mid) < 1e-13:
+            break
+        soc_mid = new_mid
+    return current, emf, res
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _battery(p, tab, j, soc, p_term, h, flat_r):
+    """(current, EMF, resistance) of the step: E(s) I - R(s) I^2 = P at s = soc - I h / (2 Q).
+
+    With a constant resistance (``flat_r``) and s in the same linear piece of the OCV table as
+    soc, E(s) = E(soc) - b I h / (2 Q) (b the piece's slope), so the equation is a quadratic in I
+    with the effective resistance R + b h / (2 Q): solved directly. Otherwise (a resistance table,
+    s across a breakpoint, or a demand beyond what the battery can give) the mid-step SOC is
+    iterated to a fixed point (change below 1e-13). Both give the same current to rounding.
+    """
+    if flat_r:
+        q = p[j, QAS]
+        ox, oy, n = int(p[j, OC_X]), int(p[j, OC_Y]), int(p[j, OC_N])
+        if soc <= tab[j, ox]:
+            e0, slope, lo_x, hi_x = tab[j, oy], 0.0, -np.inf, tab[j, ox]
+        elif soc >= tab[j, ox + n - 1]:
+            e0, slope, lo_x, hi_x = tab[j, oy + n - 1], 0.0, tab[j, ox + n - 1], np.inf
+        else:
+            i = _segment(soc, tab, j, ox, n)
+            x0, x1 = tab[j, ox + i], tab[j, ox + i + 1]
+            y0, y1 = tab[j, oy + i], tab[j, oy + i + 1]
+            e0 = y0 + (soc - x0) / (x1 - x0) * (y1 - y0)
+            slope, lo_x, hi_x = (y1 - y0) / (x1 - x0), x0, x1
+        res = tab[j, int(p[j, RS_Y])]
+        r_eff = res + slope * (0.5 * h / q)
+        disc = e0 * e0 - 4.0 * r_eff * p_term
+        if disc >= 0.0:
+            current = 2.0 * p_term / (e0 + math.sqrt(disc))
+            soc_mid = soc - 0.5 * current * h / q
+            if lo_x <= soc_mid <= hi_x:
+                return current, _interp(soc_mid, tab, j, ox, oy, n), res
+    return _battery_fixed_point(p, tab, j, soc, p_term, h)
+
+
 @numba.njit(cache=True, error_model="numpy")
-def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, out):
+def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, flat_r, out):
     """One step of the chain for variant j: fills ``out`` and returns True when within every limit."""
     # road load over the step (speed linear from v0 to v1)
     dist = 0.5 * (v0 + v1) * h
@@ -223,28 +284,9 @@ def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, out):
         p_term = p_dc + p[j, AUX]
     p_wheel_motor = p_wheel if p_shaft > 0.0 else p_shaft / eta_t
 
-    # battery: current from E(soc) I - R(soc) I^2 = P at the mid-step SOC (fixed point)
-    q = p[j, QAS]
-    soc_mid = soc
-    ocx, ocy, ocn = int(p[j, OC_X]), int(p[j, OC_Y]), int(p[j, OC_N])
-    rsx, rsy, rsn = int(p[j, RS_X]), int(p[j, RS_Y]), int(p[j, RS_N])
-    emf = _interp(soc_mid, tab, j, ocx, ocy, ocn)
-    res = _interp(soc_mid, tab, j, rsx, rsy, rsn)
-    current = 0.0
+    # battery: current from E(soc) I - R(soc) I^2 = P at the mid-step SOC
+    current, emf, res = _battery(p, tab, j, soc, p_term, h, flat_r)
     excess_b = 0.0
-    for _ in range(30):
-        emf = _interp(soc_mid, tab, j, ocx, ocy, ocn)
-        res = _interp(soc_mid, tab, j, rsx, rsy, rsn)
-        disc = emf * emf - 4.0 * res * p_term
-        if disc < 0.0:
-            current = emf / (2.0 * res)  # the most the battery can give; the step is over its limit
-        else:
-            current = 2.0 * p_term / (emf + math.sqrt(disc))
-        new_mid = soc - 0.5 * current * h / q
-        if abs(new_mid - soc_mid) < 1e-13:
-            soc_mid = new_mid
-            break
-        soc_mid = new_mid
     p_batt_max = min(emf * emf / (4.0 * res), p[j, PDIS])
     if p_term > p_batt_max * slack:
         excess_b = p_term - p_batt_max
@@ -273,7 +315,7 @@ def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, out):
     out[VTERM] = emf - current * res
     out[EMF] = emf
     out[PINT] = current * current * res
-    out[SOCE] = soc - current * h / q
+    out[SOCE] = soc - current * h / p[j, QAS]
     out[RES] = res
     out[XP] = excess_p
     out[XT] = excess_t
@@ -307,29 +349,33 @@ def _kernel_py(p, tab, t, v_cycle, sin_a, cos_a, continue_on_limit, stop_at_soc,
         if soc < p[j, SOCMIN] - 1e-12 or soc > p[j, SOCMAX] + 1e-12:
             s[S_WINDOW] = t[0]
         slot = series_slot[j]
+        flat_r = True
+        for i in range(1, int(p[j, RS_N])):
+            if tab[j, int(p[j, RS_Y]) + i] != tab[j, int(p[j, RS_Y])]:
+                flat_r = False
         for k in range(n_steps):
             h = t[k + 1] - t[k]
             target = v_cycle[k + 1]
-            ok = _step(p, tab, j, v_prev, target, h, sin_a[k], cos_a[k], soc, slack, out)
+            ok = _step(p, tab, j, v_prev, target, h, sin_a[k], cos_a[k], soc, slack, flat_r, out)
             if not ok:
                 s[S_LIMITED] += 1.0
                 if continue_on_limit:
                     # the highest end speed within every limit (strict), by bisection
                     lo, hi = 0.0, target
-                    if not _step(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, 1.0, scratch):
+                    if not _step(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, 1.0, flat_r, scratch):
                         lo = min(v_prev, target)
-                        while lo > 0.0 and not _step(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, 1.0, scratch):
+                        while lo > 0.0 and not _step(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, 1.0, flat_r, scratch):
                             lo *= 0.5
                             if lo < 1e-9:
                                 lo = 0.0
                         hi = max(lo, target)
                     for _ in range(50):
                         mid = 0.5 * (lo + hi)
-                        if _step(p, tab, j, v_prev, mid, h, sin_a[k], cos_a[k], soc, 1.0, scratch):
+                        if _step(p, tab, j, v_prev, mid, h, sin_a[k], cos_a[k], soc, 1.0, flat_r, scratch):
                             lo = mid
                         else:
                             hi = mid
-                    ok = _step(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, slack, out)
+                    ok = _step(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, slack, flat_r, out)
                     if not ok:
                         s[S_UNRES] += 1.0
                 if not continue_on_limit or not ok:

@@ -18,7 +18,8 @@ within the motor's regeneration power and torque limits and the battery's charge
 friction brakes take the rest.
 
 Battery. The terminal power sets the current through ``E(soc) I - R(soc) I^2 = P``, with the EMF
-and resistance at the step's mid-step SOC, iterated to a fixed point within each step.
+and resistance at the step's mid-step SOC (solved directly within one piece of the OCV table,
+else iterated to a fixed point within each step).
 
 Limits. A step whose demand exceeds the motor's power, torque or speed, or the battery's power
 limit, is a trace miss. With ``on_limit='error'`` (default) the run stops with an
