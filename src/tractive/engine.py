@@ -86,8 +86,16 @@ _MISS_TOLERANCE_M_PER_S = 1e-6
 
 
 # -- scalar physics (the kernel's form of the component functions) ----------------------------------
+#
+# How these compile: every per-step function is ``forceinline=True`` (LLVM inlines it into the
+# kernel, so a step has no calls and keeps its values in registers; numba's own
+# ``inline="always"`` does the same at a cost of minutes of compilation) and ``_nrt=False`` (no
+# reference counting: numba would otherwise increment and decrement the count of every array
+# argument on every step, atomically, a quarter of the step's time). So a per-step function takes
+# arrays but must not create one (no np.empty, no slicing into a new array); rare paths that
+# iterate (the charge-limit bisection, the battery's fixed point) are ordinary calls.
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _segment(x, tab, j, ox, n):
     """Index i of the grid cell [x_i, x_i+1] of the n-point grid at offset ox that holds x."""
     lo, hi = 0, n - 1
@@ -100,7 +108,7 @@ def _segment(x, tab, j, ox, n):
     return lo
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _interp(x, tab, j, ox, oy, n):
     """np.interp on n points of row j of ``tab`` (x at offset ox, y at oy): held beyond the ends."""
     if x <= tab[j, ox]:
@@ -112,7 +120,7 @@ def _interp(x, tab, j, ox, oy, n):
     return tab[j, oy + lo] + (x - x0) / (x1 - x0) * (tab[j, oy + lo + 1] - tab[j, oy + lo])
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _bilinear(w, tq, p, tab, j):
     """tractive.motor.efficiency_by_speed_torque for one point of variant j."""
     ow, nw, ot, nt, oe = int(p[j, ST_W]), int(p[j, ST_NW]), int(p[j, ST_T]), int(p[j, ST_NT]), int(p[j, ST_E])
@@ -129,7 +137,7 @@ def _bilinear(w, tq, p, tab, j):
     return (1 - fw) * (1 - ft) * e00 + fw * (1 - ft) * e10 + (1 - fw) * ft * e01 + fw * ft * e11
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _abs_speed_integral(v0, v1, h):
     """Exact integral of |v| dt for v linear over h (tractive.roadload._abs_speed_integral)."""
     if v0 * v1 < 0:
@@ -137,13 +145,13 @@ def _abs_speed_integral(v0, v1, h):
     return 0.5 * h * (abs(v0) + abs(v1))
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _simpson(length, ua, va, ub, vb):
     um, vm = 0.5 * (ua + ub), 0.5 * (va + vb)
     return length / 6.0 * (abs(ua) * ua * va + 4.0 * abs(um) * um * vm + abs(ub) * ub * vb)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _drag_power_integral(v0, v1, w, h):
     """Exact integral of |v+w|(v+w) v dt (tractive.roadload._drag_power_integral)."""
     u0, u1 = v0 + w, v1 + w
@@ -154,7 +162,7 @@ def _drag_power_integral(v0, v1, w, h):
     return _simpson(h, u0, v0, u1, v1)
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _motor_electrical(p, tab, j, w, tq, p_shaft):
     """tractive.motor.electrical_power_w for one operating point of variant j."""
     mtype = p[j, MTYPE]
@@ -174,7 +182,7 @@ def _motor_electrical(p, tab, j, w, tq, p_shaft):
     return p_shaft * eta
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _dc_side(p, tab, j, w_m, p_shaft):
     """(torque, motor electrical power, converter battery-side power) for a shaft power."""
     tq = p_shaft / w_m if w_m > 0.0 else 0.0
@@ -184,7 +192,22 @@ def _dc_side(p, tab, j, w_m, p_shaft):
     return tq, p_elec, p_dc
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
+def _charge_limited(p, tab, j, w_m, p_shaft):
+    """The most regeneration (shaft power from ``p_shaft`` up to 0) within the battery's charge
+    limit, by bisection; returns it with its (torque, electrical power, converter battery-side power)."""
+    lo, hi = p_shaft, 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if _dc_side(p, tab, j, w_m, mid)[2] + p[j, AUX] >= -p[j, PCHG]:
+            hi = mid
+        else:
+            lo = mid
+    tq, p_elec, p_dc = _dc_side(p, tab, j, w_m, hi)
+    return hi, tq, p_elec, p_dc
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _battery_fixed_point(p, tab, j, soc, p_term, h):
     """(current, EMF, resistance) of the step by iterating the mid-step SOC to a fixed point."""
     q = p[j, QAS]
@@ -209,7 +232,7 @@ def _battery_fixed_point(p, tab, j, soc, p_term, h):
     return current, emf, res
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _battery(p, tab, j, soc, p_term, h, flat_r):
     """(current, EMF, resistance) of the step: E(s) I - R(s) I^2 = P at s = soc - I h / (2 Q).
 
@@ -243,7 +266,7 @@ def _battery(p, tab, j, soc, p_term, h, flat_r):
     return _battery_fixed_point(p, tab, j, soc, p_term, h)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
 def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, flat_r, out):
     """One step of the chain for variant j: fills ``out`` and returns True when within every limit."""
     # road load over the step (speed linear from v0 to v1)
@@ -271,16 +294,8 @@ def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, flat_r, out):
     tq, p_elec, p_dc = _dc_side(p, tab, j, w_m, p_shaft)
     p_term = p_dc + p[j, AUX]
     if p_term < -p[j, PCHG] and p_shaft < 0.0:
-        # the battery cannot take this much: less regeneration (bisection), the rest to the brakes
-        lo, hi = p_shaft, 0.0
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if _dc_side(p, tab, j, w_m, mid)[2] + p[j, AUX] >= -p[j, PCHG]:
-                hi = mid
-            else:
-                lo = mid
-        p_shaft = hi
-        tq, p_elec, p_dc = _dc_side(p, tab, j, w_m, p_shaft)
+        # the battery cannot take this much: less regeneration, the rest to the brakes
+        p_shaft, tq, p_elec, p_dc = _charge_limited(p, tab, j, w_m, p_shaft)
         p_term = p_dc + p[j, AUX]
     p_wheel_motor = p_wheel if p_shaft > 0.0 else p_shaft / eta_t
 
@@ -325,120 +340,132 @@ def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, flat_r, out):
     return excess_p == 0.0 and excess_t == 0.0 and excess_w == 0.0 and excess_b == 0.0
 
 
-def _kernel_py(p, tab, t, v_cycle, sin_a, cos_a, continue_on_limit, stop_at_soc, series_slot, series):
-    n_var = p.shape[0]
+@numba.njit(cache=True, error_model="numpy")
+def _step_again(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, flat_r, out):
+    """:func:`_step` as a call (the bisection on a limited step's speed: rare, so not inlined)."""
+    return _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, flat_r, out)
+
+
+@numba.njit(cache=True, forceinline=True, error_model="numpy")
+def _run_variant(p, tab, j, t, v_cycle, sin_a, cos_a, continue_on_limit, stop_at_soc, slot, series, s):
+    """Variant j over the cycle: its summary row into ``s`` and, when ``slot >= 0``, its steps into
+    ``series[slot]``."""
     n_steps = t.size - 1
-    summary = np.zeros((n_var, N_SUMMARY))
     slack = 1.0 + _LIMIT_SLACK
-    for j in numba.prange(n_var):
-        s = summary[j]
-        out = np.empty(N_SERIES)
-        scratch = np.empty(N_SERIES)
-        soc = p[j, SOC0]
-        v_prev = v_cycle[0]
-        s[S_SOCMIN] = soc
-        s[S_WINDOW] = np.nan
-        s[S_EMPTY] = np.nan
-        s[S_MINV] = np.inf
-        s[S_MAXPS] = -np.inf
-        s[S_MAXPT] = -np.inf
-        s[S_MAXI] = -np.inf
-        for lim in range(4):
-            s[S_LFIRST + lim] = np.nan
-            s[S_LWORST_T + lim] = np.nan
-        if soc < p[j, SOCMIN] - 1e-12 or soc > p[j, SOCMAX] + 1e-12:
-            s[S_WINDOW] = t[0]
-        slot = series_slot[j]
-        flat_r = True
-        for i in range(1, int(p[j, RS_N])):
-            if tab[j, int(p[j, RS_Y]) + i] != tab[j, int(p[j, RS_Y])]:
-                flat_r = False
-        for k in range(n_steps):
-            h = t[k + 1] - t[k]
-            target = v_cycle[k + 1]
-            ok = _step(p, tab, j, v_prev, target, h, sin_a[k], cos_a[k], soc, slack, flat_r, out)
-            if not ok:
-                s[S_LIMITED] += 1.0
-                if continue_on_limit:
-                    # the highest end speed within every limit (strict), by bisection
-                    lo, hi = 0.0, target
-                    if not _step(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, 1.0, flat_r, scratch):
-                        lo = min(v_prev, target)
-                        while lo > 0.0 and not _step(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, 1.0, flat_r, scratch):
-                            lo *= 0.5
-                            if lo < 1e-9:
-                                lo = 0.0
-                        hi = max(lo, target)
-                    for _ in range(50):
-                        mid = 0.5 * (lo + hi)
-                        if _step(p, tab, j, v_prev, mid, h, sin_a[k], cos_a[k], soc, 1.0, flat_r, scratch):
-                            lo = mid
-                        else:
-                            hi = mid
-                    ok = _step(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, slack, flat_r, out)
-                    if not ok:
-                        s[S_UNRES] += 1.0
-                if not continue_on_limit or not ok:
-                    for lim in range(4):
-                        excess = out[XP + lim]
-                        if excess > 0.0:
-                            s[S_LCOUNT + lim] += 1.0
-                            if np.isnan(s[S_LFIRST + lim]):
-                                s[S_LFIRST + lim] = t[k + 1]
-                            if excess > s[S_LWORST + lim]:
-                                s[S_LWORST + lim] = excess
-                                s[S_LWORST_T + lim] = t[k + 1]
-            # accumulate the ledger
-            s[S_CHEM] += out[EMF] * out[CUR] * h
-            s[S_INT] += out[PINT] * h
-            s[S_AUX] += out[PAUX] * h
-            s[S_CONV] += out[PCLOSS] * h
-            s[S_MOT] += out[PMLOSS] * h
-            s[S_TRANS] += out[PTRANS] * h
-            s[S_FRIC] += out[PFRIC] * h
-            if out[PW] > 0.0:
-                s[S_WPOS] += out[PW] * h
-            else:
-                s[S_WNEG] += out[PW] * h
-            s[S_TERM] += out[PTERM] * h
-            s[S_AERO] += out[PAERO] * h
-            s[S_ROLL] += out[PROLL] * h
-            s[S_GRADE] += out[PGRADE] * h
-            s[S_INER] += out[PINER] * h
-            if out[PTERM] < 0.0:
-                s[S_REGEN] -= out[PTERM] * h
-            if out[PSHAFT] < 0.0:
-                s[S_REGSH] -= out[PSHAFT] * h
-            s[S_DIST] += out[DSTEP]
-            deficit = target - out[V1]
-            if deficit > _MISS_TOLERANCE_M_PER_S:
-                s[S_MISS] += h
-            if deficit > s[S_DEFICIT]:
-                s[S_DEFICIT] = deficit
-            s[S_MAXPS] = max(s[S_MAXPS], out[PSHAFT])
-            s[S_MAXPT] = max(s[S_MAXPT], out[PTERM])
-            s[S_MINV] = min(s[S_MINV], out[VTERM])
-            s[S_MAXI] = max(s[S_MAXI], out[CUR])
-            soc = out[SOCE]
-            v_prev = out[V1]
-            s[S_SOCMIN] = min(s[S_SOCMIN], soc)
-            if np.isnan(s[S_WINDOW]) and (soc < p[j, SOCMIN] - 1e-12 or soc > p[j, SOCMAX] + 1e-12):
-                s[S_WINDOW] = t[k + 1]
-            if slot >= 0:
-                for c in range(N_SERIES):
-                    series[slot, k, c] = out[c]
-            s[S_STEPS] = k + 1
-            if stop_at_soc >= 0.0 and soc <= stop_at_soc:
-                break  # the caller asked to stop here (the range estimate): no out-of-charge check
-            if np.isnan(s[S_EMPTY]) and (soc < 0.0 or soc > 1.0):
-                s[S_EMPTY] = t[k + 1]
-        s[S_SOCEND] = soc
+    out = np.empty(N_SERIES)
+    scratch = np.empty(N_SERIES)
+    soc = p[j, SOC0]
+    v_prev = v_cycle[0]
+    s[S_SOCMIN] = soc
+    s[S_WINDOW] = np.nan
+    s[S_EMPTY] = np.nan
+    s[S_MINV] = np.inf
+    s[S_MAXPS] = -np.inf
+    s[S_MAXPT] = -np.inf
+    s[S_MAXI] = -np.inf
+    for lim in range(4):
+        s[S_LFIRST + lim] = np.nan
+        s[S_LWORST_T + lim] = np.nan
+    if soc < p[j, SOCMIN] - 1e-12 or soc > p[j, SOCMAX] + 1e-12:
+        s[S_WINDOW] = t[0]
+    flat_r = True
+    for i in range(1, int(p[j, RS_N])):
+        if tab[j, int(p[j, RS_Y]) + i] != tab[j, int(p[j, RS_Y])]:
+            flat_r = False
+    for k in range(n_steps):
+        h = t[k + 1] - t[k]
+        target = v_cycle[k + 1]
+        ok = _step(p, tab, j, v_prev, target, h, sin_a[k], cos_a[k], soc, slack, flat_r, out)
+        if not ok:
+            s[S_LIMITED] += 1.0
+            if continue_on_limit:
+                # the highest end speed within every limit (strict), by bisection
+                lo, hi = 0.0, target
+                if not _step_again(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, 1.0, flat_r, scratch):
+                    lo = min(v_prev, target)
+                    while lo > 0.0 and not _step_again(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, 1.0, flat_r, scratch):
+                        lo *= 0.5
+                        if lo < 1e-9:
+                            lo = 0.0
+                    hi = max(lo, target)
+                for _ in range(50):
+                    mid = 0.5 * (lo + hi)
+                    if _step_again(p, tab, j, v_prev, mid, h, sin_a[k], cos_a[k], soc, 1.0, flat_r, scratch):
+                        lo = mid
+                    else:
+                        hi = mid
+                ok = _step_again(p, tab, j, v_prev, lo, h, sin_a[k], cos_a[k], soc, slack, flat_r, out)
+                if not ok:
+                    s[S_UNRES] += 1.0
+            if not continue_on_limit or not ok:
+                for lim in range(4):
+                    excess = out[XP + lim]
+                    if excess > 0.0:
+                        s[S_LCOUNT + lim] += 1.0
+                        if np.isnan(s[S_LFIRST + lim]):
+                            s[S_LFIRST + lim] = t[k + 1]
+                        if excess > s[S_LWORST + lim]:
+                            s[S_LWORST + lim] = excess
+                            s[S_LWORST_T + lim] = t[k + 1]
+        # accumulate the ledger
+        s[S_CHEM] += out[EMF] * out[CUR] * h
+        s[S_INT] += out[PINT] * h
+        s[S_AUX] += out[PAUX] * h
+        s[S_CONV] += out[PCLOSS] * h
+        s[S_MOT] += out[PMLOSS] * h
+        s[S_TRANS] += out[PTRANS] * h
+        s[S_FRIC] += out[PFRIC] * h
+        if out[PW] > 0.0:
+            s[S_WPOS] += out[PW] * h
+        else:
+            s[S_WNEG] += out[PW] * h
+        s[S_TERM] += out[PTERM] * h
+        s[S_AERO] += out[PAERO] * h
+        s[S_ROLL] += out[PROLL] * h
+        s[S_GRADE] += out[PGRADE] * h
+        s[S_INER] += out[PINER] * h
+        if out[PTERM] < 0.0:
+            s[S_REGEN] -= out[PTERM] * h
+        if out[PSHAFT] < 0.0:
+            s[S_REGSH] -= out[PSHAFT] * h
+        s[S_DIST] += out[DSTEP]
+        deficit = target - out[V1]
+        if deficit > _MISS_TOLERANCE_M_PER_S:
+            s[S_MISS] += h
+        if deficit > s[S_DEFICIT]:
+            s[S_DEFICIT] = deficit
+        s[S_MAXPS] = max(s[S_MAXPS], out[PSHAFT])
+        s[S_MAXPT] = max(s[S_MAXPT], out[PTERM])
+        s[S_MINV] = min(s[S_MINV], out[VTERM])
+        s[S_MAXI] = max(s[S_MAXI], out[CUR])
+        soc = out[SOCE]
+        v_prev = out[V1]
+        s[S_SOCMIN] = min(s[S_SOCMIN], soc)
+        if np.isnan(s[S_WINDOW]) and (soc < p[j, SOCMIN] - 1e-12 or soc > p[j, SOCMAX] + 1e-12):
+            s[S_WINDOW] = t[k + 1]
+        if slot >= 0:
+            for c in range(N_SERIES):
+                series[slot, k, c] = out[c]
+        s[S_STEPS] = k + 1
+        if stop_at_soc >= 0.0 and soc <= stop_at_soc:
+            break  # the caller asked to stop here (the range estimate): no out-of-charge check
+        if np.isnan(s[S_EMPTY]) and (soc < 0.0 or soc > 1.0):
+            s[S_EMPTY] = t[k + 1]
+    s[S_SOCEND] = soc
+
+
+def _kernel_py(p, tab, t, v_cycle, sin_a, cos_a, continue_on_limit, stop_at_soc, series_slot, series):
+    summary = np.zeros((p.shape[0], N_SUMMARY))
+    for i in numba.prange(p.shape[0]):
+        j = np.int64(i)  # prange counts in uint64: one type for the serial and the parallel kernel
+        _run_variant(p, tab, j, t, v_cycle, sin_a, cos_a, continue_on_limit, stop_at_soc, series_slot[j], series,
+                     summary[j])
     return summary
 
 
 # The same kernel compiled twice: serial for small batches (a parallel region costs a thread
 # hand-off, and on a busy machine its barrier can wait a whole scheduler slice for the other
-# thread), parallel over variants for large ones.
+# thread), parallel over variants for large ones. Both inline the same per-variant loop.
 def _named(func, name: str):
     """A copy of ``func`` under another name, so that numba caches each compiled form apart."""
     copy = types.FunctionType(func.__code__, func.__globals__, name, func.__defaults__, func.__closure__)
