@@ -51,6 +51,26 @@ ON_LIMIT_CHOICES = ("error", "continue")
 
 _MODE_DTYPE = pd.CategoricalDtype(list(MODES))
 
+# the float columns of a run's time series: six of the cycle, then these kernel series
+_STEP_COLUMNS = ("wheel_power_w", "aero_power_w", "rolling_power_w", "grade_power_w", "inertia_power_w",
+                 "friction_brake_power_w", "transmission_loss_w", "motor_speed_rad_per_s", "motor_torque_n_m",
+                 "motor_shaft_power_w", "motor_electrical_power_w", "motor_loss_w", "converter_loss_w",
+                 "aux_power_w", "battery_power_w", "battery_current_a", "battery_voltage_v", "battery_emf_v",
+                 "battery_internal_loss_w", "soc")
+_FLOAT_COLUMNS = ("time_s", "speed_m_per_s", "cycle_speed_m_per_s", "grade_rad", "distance_m",
+                  "acceleration_m_per_s2") + _STEP_COLUMNS
+# column labels as a plain object index: pandas would otherwise build an Arrow string index for
+# each run, which costs more than the rest of the table
+_COLUMNS = pd.Index(_FLOAT_COLUMNS + ("mode", "trace_miss"), dtype=object)
+_STEP_SERIES = np.array([engine.SERIES_COLUMNS.index(c) for c in _STEP_COLUMNS])
+_FLOAT_PLACEMENT = np.arange(len(_FLOAT_COLUMNS))
+_MODE_PLACEMENT = np.array([len(_FLOAT_COLUMNS)])
+_MISS_PLACEMENT = np.array([len(_FLOAT_COLUMNS) + 1])
+try:  # pandas >= 3: a frame straight from its blocks
+    from pandas.api.internals import create_dataframe_from_blocks as _frame_from_blocks
+except ImportError:  # pragma: no cover - pandas 2
+    _frame_from_blocks = None
+
 _LIMIT_UNITS = {"motor power": ("kW", 1e-3), "motor torque": ("N m", 1.0), "motor speed": ("rad/s", 1.0),
                 "battery power": ("kW", 1e-3)}
 
@@ -143,39 +163,37 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
     emf0 = float(vehicle.battery.emf_at(soc0))
     _check_finite(per_step, t)
 
-    # one float block, filled column by column (no per-column copies: a day at 10 Hz stays small)
-    step_columns = ("wheel_power_w", "aero_power_w", "rolling_power_w", "grade_power_w", "inertia_power_w",
-                    "friction_brake_power_w", "transmission_loss_w", "motor_speed_rad_per_s", "motor_torque_n_m",
-                    "motor_shaft_power_w", "motor_electrical_power_w", "motor_loss_w", "converter_loss_w",
-                    "aux_power_w", "battery_power_w", "battery_current_a", "battery_voltage_v", "battery_emf_v",
-                    "battery_internal_loss_w", "soc")
-    names = ("time_s", "speed_m_per_s", "cycle_speed_m_per_s", "grade_rad", "distance_m", "acceleration_m_per_s2") \
-        + step_columns
-    block = np.zeros((n, len(names)))
-    block[:, 0] = t
-    block[0, 1] = v_cycle[0]
-    block[1:, 1] = col["speed_m_per_s"]
-    v = block[:, 1]
-    block[:, 2] = v_cycle
-    block[:, 3] = np.asarray(cycle.grade_rad, dtype=float)[:n]
-    np.cumsum(col["distance_step_m"], out=block[1:, 4])
-    block[1:, 5] = np.diff(v) / h
-    for i, c in enumerate(step_columns, start=6):
-        block[1:, i] = col[c]
-    first = {"battery_voltage_v": emf0, "battery_emf_v": emf0, "soc": soc0}
-    for c, value in first.items():
-        block[0, names.index(c)] = value
-    # column labels as a plain object index: pandas would otherwise build an Arrow string index for
-    # each run, which costs more than the rest of the table
-    ts = pd.DataFrame(block, columns=pd.Index(list(names), dtype=object), copy=False)
+    # one float block in pandas' own layout (a row per column), filled in place
+    block = np.empty((len(_FLOAT_COLUMNS), n))
+    block[0] = t
+    block[1, 0] = v_cycle[0]
+    block[1, 1:] = col["speed_m_per_s"]
+    v = block[1]
+    block[2] = v_cycle
+    block[3] = np.asarray(cycle.grade_rad, dtype=float)[:n]
+    block[4:, 0] = 0.0
+    np.cumsum(col["distance_step_m"], out=block[4, 1:])
+    block[5, 1:] = np.diff(v) / h
+    for i, c in enumerate(_STEP_SERIES, start=6):
+        block[i, 1:] = per_step[:, c]  # column by column: no temporary copy (a day at 10 Hz stays small)
+    for c, value in (("battery_voltage_v", emf0), ("battery_emf_v", emf0), ("soc", soc0)):
+        block[_FLOAT_COLUMNS.index(c), 0] = value
     p_shaft = col["motor_shaft_power_w"]
     codes = np.full(n, MODES.index("idle"), dtype=np.int8)
     codes[1:][p_shaft > 0.0] = MODES.index("motoring")
     codes[1:][p_shaft < 0.0] = MODES.index("regenerating")
-    ts["mode"] = pd.Categorical.from_codes(codes, dtype=_MODE_DTYPE)
+    mode = pd.Categorical.from_codes(codes, dtype=_MODE_DTYPE)
     miss = np.zeros(n, dtype=bool)
     miss[1:] = (v_cycle[1:] - v[1:]) > engine._MISS_TOLERANCE_M_PER_S
-    ts["trace_miss"] = miss
+    columns = _COLUMNS.view()  # a new Index object on the shared labels (its name is the run's own)
+    if _frame_from_blocks is not None:
+        # the three blocks as they are (inserting two columns into a frame costs ten times more)
+        ts = _frame_from_blocks([(block, _FLOAT_PLACEMENT), (mode, _MODE_PLACEMENT), (miss[None, :], _MISS_PLACEMENT)],
+                                index=pd.RangeIndex(n), columns=columns)
+    else:
+        ts = pd.DataFrame(block.T, columns=columns[:-2], copy=False)
+        ts["mode"] = mode
+        ts["trace_miss"] = miss
     # the ledger from the kernel's accumulators, so that a single run and a batch agree to the bit
     s = {c: float(row[i]) for i, c in enumerate(engine.SUMMARY_COLUMNS)}
     ledger = EnergyLedger(tuple(
@@ -231,6 +249,8 @@ def _result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray, per_step
 
 def _check_finite(per_step: np.ndarray, t: np.ndarray) -> None:
     """Refuse a run with a non-finite value, naming the quantity and the time."""
+    if np.isfinite(per_step).all():
+        return
     bad = ~np.isfinite(per_step)
     if bad.any():
         k, c = (int(x) for x in np.argwhere(bad)[0])
