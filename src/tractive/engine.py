@@ -245,11 +245,14 @@ def _battery(p, tab, j, soc, p_term, h, flat_r):
     if flat_r:
         q = p[j, QAS]
         ox, oy, n = int(p[j, OC_X]), int(p[j, OC_Y]), int(p[j, OC_N])
+        inner = False
+        x0 = x1 = y0 = y1 = 0.0
         if soc <= tab[j, ox]:
             e0, slope, lo_x, hi_x = tab[j, oy], 0.0, -np.inf, tab[j, ox]
         elif soc >= tab[j, ox + n - 1]:
             e0, slope, lo_x, hi_x = tab[j, oy + n - 1], 0.0, tab[j, ox + n - 1], np.inf
         else:
+            inner = True
             i = _segment(soc, tab, j, ox, n)
             x0, x1 = tab[j, ox + i], tab[j, ox + i + 1]
             y0, y1 = tab[j, oy + i], tab[j, oy + i + 1]
@@ -262,6 +265,11 @@ def _battery(p, tab, j, soc, p_term, h, flat_r):
             current = 2.0 * p_term / (e0 + math.sqrt(disc))
             soc_mid = soc - 0.5 * current * h / q
             if lo_x <= soc_mid <= hi_x:
+                if not inner:
+                    return current, e0, res  # beyond the table's end, where it is held
+                if soc_mid < x1:
+                    # the piece _interp would find, and its formula
+                    return current, y0 + (soc_mid - x0) / (x1 - x0) * (y1 - y0), res
                 return current, _interp(soc_mid, tab, j, ox, oy, n), res
     return _battery_fixed_point(p, tab, j, soc, p_term, h)
 
