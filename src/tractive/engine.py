@@ -94,9 +94,12 @@ _MISS_TOLERANCE_M_PER_S = 1e-6
 # reference counting: numba would otherwise increment and decrement the count of every array
 # argument on every step, atomically, a quarter of the step's time). So a per-step function takes
 # arrays but must not create one (no np.empty, no slicing into a new array); rare paths that
-# iterate (the charge-limit bisection, the battery's fixed point) are ordinary calls.
+# iterate (the charge-limit bisection, the battery's fixed point) are ordinary calls. Both options
+# are numba's (0.60 and later; the project pins 0.68.1), though not in its user documentation.
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+_per_step = numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+
+@_per_step
 def _segment(x, tab, j, ox, n):
     """Index i of the grid cell [x_i, x_i+1] of the n-point grid at offset ox that holds x."""
     lo, hi = 0, n - 1
@@ -109,7 +112,7 @@ def _segment(x, tab, j, ox, n):
     return lo
 
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+@_per_step
 def _interp(x, tab, j, ox, oy, n):
     """np.interp on n points of row j of ``tab`` (x at offset ox, y at oy): held beyond the ends."""
     if x <= tab[j, ox]:
@@ -121,7 +124,7 @@ def _interp(x, tab, j, ox, oy, n):
     return tab[j, oy + lo] + (x - x0) / (x1 - x0) * (tab[j, oy + lo + 1] - tab[j, oy + lo])
 
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+@_per_step
 def _bilinear(w, tq, p, tab, j):
     """tractive.motor.efficiency_by_speed_torque for one point of variant j."""
     ow, nw, ot, nt, oe = int(p[j, ST_W]), int(p[j, ST_NW]), int(p[j, ST_T]), int(p[j, ST_NT]), int(p[j, ST_E])
@@ -138,7 +141,7 @@ def _bilinear(w, tq, p, tab, j):
     return (1 - fw) * (1 - ft) * e00 + fw * (1 - ft) * e10 + (1 - fw) * ft * e01 + fw * ft * e11
 
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+@_per_step
 def _abs_speed_integral(v0, v1, h):
     """Exact integral of |v| dt for v linear over h (tractive.roadload._abs_speed_integral)."""
     if v0 * v1 < 0:
@@ -146,13 +149,13 @@ def _abs_speed_integral(v0, v1, h):
     return 0.5 * h * (abs(v0) + abs(v1))
 
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+@_per_step
 def _simpson(length, ua, va, ub, vb):
     um, vm = 0.5 * (ua + ub), 0.5 * (va + vb)
     return length / 6.0 * (abs(ua) * ua * va + 4.0 * abs(um) * um * vm + abs(ub) * ub * vb)
 
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+@_per_step
 def _drag_power_integral(v0, v1, w, h):
     """Exact integral of |v+w|(v+w) v dt (tractive.roadload._drag_power_integral)."""
     u0, u1 = v0 + w, v1 + w
@@ -163,7 +166,7 @@ def _drag_power_integral(v0, v1, w, h):
     return _simpson(h, u0, v0, u1, v1)
 
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+@_per_step
 def _motor_electrical(p, tab, j, w, tq, p_shaft):
     """tractive.motor.electrical_power_w for one operating point of variant j."""
     mtype = p[j, MTYPE]
@@ -187,7 +190,7 @@ def _motor_electrical(p, tab, j, w, tq, p_shaft):
     return p_shaft * eta
 
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+@_per_step
 def _dc_side(p, tab, j, w_m, p_shaft):
     """(torque, motor electrical power, converter battery-side power) for a shaft power."""
     tq = p_shaft / w_m if w_m > 0.0 else 0.0
@@ -237,7 +240,7 @@ def _battery_fixed_point(p, tab, j, soc, p_term, h):
     return current, emf, res
 
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+@_per_step
 def _battery(p, tab, j, soc, p_term, h, flat_r):
     """(current, EMF, resistance) of the step: E(s) I - R(s) I^2 = P at s = soc - I h / (2 Q).
 
@@ -279,7 +282,7 @@ def _battery(p, tab, j, soc, p_term, h, flat_r):
     return _battery_fixed_point(p, tab, j, soc, p_term, h)
 
 
-@numba.njit(cache=True, forceinline=True, _nrt=False, error_model="numpy")
+@_per_step
 def _step(p, tab, j, v0, v1, h, sin_a, cos_a, soc, slack, flat_r, out):
     """One step of the chain for variant j: fills ``out`` and returns True when within every limit."""
     # road load over the step (speed linear from v0 to v1)
