@@ -328,6 +328,12 @@ def validate_cmd(out, vehicle, measured, current_sign, window_s, force, as_json,
         validate_measured_cli(list(measured), vehicle, out, current_sign, force, as_json, window_s=window_s,
                               repair=repair)
         return
+    ctx = click.get_current_context()
+    given = [f"--{name.replace('_', '-')}" for name in ("current_sign", "window_s", "repair")
+             if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
+    if given:
+        raise InvalidInputError(f"{', '.join(given).replace('--window-s', '--window')} apply to measured runs only: "
+                                "give them with --vehicle and --measured FILE.csv")
     from .validate import validate_cli
 
     validate_cli(out, force, as_json)
