@@ -105,6 +105,31 @@ def braking_ratio(vehicle, run) -> tuple[int, float, float]:
     return events, w_sum / KWH, (b_sum / w_sum if w_sum < 0 else float("nan"))
 
 
+def braking_force_table(vehicle, run, *, band_n: float = 300.0, min_speed_m_per_s: float = 5.0):
+    """Median battery regenerative force (-P/v) against the braking force the wheels need.
+
+    Per 1 s step above ``min_speed_m_per_s`` whose needed braking force (inertial mass x
+    deceleration minus the road load A + B v + C v^2 of ``vehicle``, which must have a
+    ``[road_load]``) is positive, binned in bands of ``band_n``. Returns rows of (band low, band
+    high, steps, median battery force, ratio of it to the band's middle). A battery force that
+    levels off as the needed force grows is the mark of blended braking.
+    """
+    rl = vehicle.road_load
+    v = run.speed_m_per_s
+    vm = 0.5 * (v[1:] + v[:-1])
+    decel = -np.diff(v) / np.diff(run.time_s)
+    need = vehicle.body.inertial_mass_kg * decel - (rl.a_n + rl.b_n_per_m_per_s * vm + rl.c_n_per_m2_per_s2 * vm**2)
+    p = run.battery_power_w
+    force = -0.5 * (p[1:] + p[:-1]) / np.maximum(vm, 1e-9)
+    rows = []
+    for lo in np.arange(0.0, need.max(initial=0.0) + band_n, band_n):
+        sel = (vm > min_speed_m_per_s) & (need >= lo) & (need < lo + band_n)
+        if sel.sum() >= 3:
+            med = float(np.median(force[sel]))
+            rows.append((lo, lo + band_n, int(sel.sum()), med, med / (lo + 0.5 * band_n)))
+    return rows
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="folder of the measured runs")
@@ -160,6 +185,12 @@ def main(argv=None) -> int:
             n, w, ratio = braking_ratio(everything.vehicle, run)
             if n:
                 print(f"  {name:<21} {n:>3} decelerations, wheel {w:+.4f} kWh, battery/wheel {ratio:.2f}")
+
+        print("\n  braking force the wheels need (fitted road load and inertial mass) against the battery's")
+        print("  regenerative force -P/v, per 1 s step above 5 m/s, medians:")
+        for name in ("udds", "hwfet"):
+            print(f"  {name}:  " + "; ".join(f"{lo:.0f}-{hi:.0f} N: {f:.0f} N ({r:.2f}, n={n})"
+                                          for lo, hi, n, f, r in braking_force_table(everything.vehicle, runs[name])))
 
         print("\n== predictions of runs left out of the calibration (energy error: simulated - measured)")
         print(f"  {'calibrated on':<36} {'predicted run':<14} {'measured kWh':>12} {'predicted kWh':>13} {'error %':>8}"
