@@ -125,8 +125,19 @@ def cycle_seeds() -> list[Seed]:
 
 
 def vehicle_seeds() -> list[Seed]:
-    """Every preset vehicle TOML file."""
-    return [Seed(p.name, p.read_bytes()) for p in sorted((DATA / "vehicles").glob("*.toml"))]
+    """Every preset vehicle TOML file, and one with a loss-model motor and blended braking (keys no
+    preset uses)."""
+    from tractive.presets import load_vehicle
+
+    seeds = [Seed(p.name, p.read_bytes()) for p in sorted((DATA / "vehicles").glob("*.toml"))]
+    m = load_vehicle("tesla_model_3_rwd_2022")
+    loss = m.replace(motor={"type": "loss_model", "max_power_w": 239e3, "max_torque_n_m": 570.0,
+                            "max_speed_rad_per_s": 1466.0, "copper_loss_w_per_n2_m2": 0.05,
+                            "iron_loss_w_per_rad_per_s": 0.8, "windage_loss_w_per_rad3_per_s3": 1e-7,
+                            "constant_loss_w": 150.0},
+                     **{"regen.max_deceleration_m_per_s2": 1.2})
+    seeds.append(Seed("loss_model_blended.toml", loss.to_toml().encode("utf-8")))
+    return seeds
 
 
 def measured_seeds() -> list[Seed]:
