@@ -75,3 +75,19 @@ def test_limits_in_a_batch():
 def test_bad_variations(variations, message):
     with pytest.raises(InvalidInputError, match=message):
         simulate_batch(BOLT, load_cycle("udds"), variations)
+
+
+def test_loss_model_coefficients_vary_in_a_batch():
+    motor = {"type": "loss_model", "max_power_w": 150e3, "max_torque_n_m": 360.0, "max_speed_rad_per_s": 1466.0,
+             "copper_loss_w_per_n2_m2": 0.05, "iron_loss_w_per_rad_per_s": 0.6, "constant_loss_w": 100.0}
+    base = BOLT.replace(motor=motor)
+    variations = {"motor.copper_loss_w_per_n2_m2": [0.02, 0.1], "motor.windage_loss_w_per_rad3_per_s3": [0.0, 2e-7],
+                  "motor.constant_loss_w": [0.0, 300.0]}
+    table = simulate_batch(base, load_cycle("udds"), variations).table
+    for i in range(2):
+        single = simulate(base.replace(**{k: v[i] for k, v in variations.items()}), load_cycle("udds")).summary
+        for key in KEYS:
+            assert table.iloc[i][key] == single[key], (i, key)
+    assert table.iloc[1]["motor_loss_j"] > table.iloc[0]["motor_loss_j"]
+    with pytest.raises(InvalidInputError, match="only for a base vehicle whose motor.type is 'loss_model'"):
+        simulate_batch(BOLT, load_cycle("udds"), {"motor.copper_loss_w_per_n2_m2": [0.1]})

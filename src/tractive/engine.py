@@ -608,9 +608,14 @@ VARIABLE_PARAMETERS = (
     "body.wheel_radius_m", "body.extra_force_n", "road_load.a_n", "road_load.b_n_per_m_per_s",
     "road_load.c_n_per_m2_per_s2", "transmission.gear_ratio", "transmission.efficiency", "motor.max_power_w",
     "motor.max_torque_n_m", "motor.max_speed_rad_per_s", "motor.efficiency_scale", "motor.converter_efficiency",
-    "regen.max_fraction", "regen.fade_speed_m_per_s", "regen.max_deceleration_m_per_s2", "battery.capacity_ah", "battery.initial_soc",
-    "auxiliary.power_w", "ambient.air_density_kg_per_m3", "ambient.wind_speed_m_per_s",
+    "motor.copper_loss_w_per_n2_m2", "motor.iron_loss_w_per_rad_per_s", "motor.windage_loss_w_per_rad3_per_s3",
+    "motor.constant_loss_w", "regen.max_fraction", "regen.fade_speed_m_per_s", "regen.max_deceleration_m_per_s2",
+    "battery.capacity_ah", "battery.initial_soc", "auxiliary.power_w", "ambient.air_density_kg_per_m3",
+    "ambient.wind_speed_m_per_s",
 )
+#: The loss-model coefficients and their parameter-matrix columns (varied only with a loss_model motor).
+_LOSS_MODEL_KEYS = {"motor.copper_loss_w_per_n2_m2": KC, "motor.iron_loss_w_per_rad_per_s": KI,
+                    "motor.windage_loss_w_per_rad3_per_s3": KW, "motor.constant_loss_w": C0}
 
 
 def pack_variants(base, variations: dict | None = None, n: int | None = None) -> VariantArrays:
@@ -663,6 +668,9 @@ def _field_arrays(base, variations: dict, n: int) -> dict:
         section, _, name = key.partition(".")
         if section == "road_load" and base.road_load is None:
             raise InvalidInputError(f"{key} needs a base vehicle with a [road_load] table")
+        if key in _LOSS_MODEL_KEYS and base.motor.type != "loss_model":
+            raise InvalidInputError(f"{key} can be varied only for a base vehicle whose motor.type is 'loss_model' "
+                                    f"(this one: {base.motor.type!r})")
         if section == "body" and name in ("drag_coefficient", "frontal_area_m2", "rolling_resistance_coefficient") \
                 and base.road_load is not None:
             raise InvalidInputError(f"{key} cannot be varied: the base vehicle uses coast-down coefficients")
@@ -730,6 +738,8 @@ def _apply_fields(base, params: np.ndarray, fields: dict) -> None:
                                 f"{m.peak_efficiency:g} above 1; allowed: <= {1.0 / m.peak_efficiency:.6g}")
     params[:, ESCALE] = scale
     params[:, ETA_C] = get("motor.converter_efficiency", m.converter_efficiency)
+    for key, column in _LOSS_MODEL_KEYS.items():
+        params[:, column] = get(key, getattr(m, key.partition(".")[2]) or 0.0)
     params[:, RF] = get("regen.max_fraction", base.regen.max_fraction)
     params[:, RFADE] = get("regen.fade_speed_m_per_s", base.regen.fade_speed_m_per_s)
     rdec = base.regen.max_deceleration_m_per_s2
