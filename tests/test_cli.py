@@ -232,3 +232,25 @@ def test_bad_scenario_files(tmp_path, capsys, edit, message):
     err = capsys.readouterr().err
     assert code == (3 if "deliver" in message else 2)
     assert message in err and "Traceback" not in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["simulate", "--vehicle", "chevrolet_bolt_2017"], "Missing option '--cycle'. (see 'tractive simulate --help')"),
+    (["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--on-limit", "maybe"], "'maybe' is not one of"),
+    (["nonsense"], "No such command 'nonsense'. (see 'tractive --help')"),
+    (["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--bogus"], "No such option '--bogus'"),
+])
+def test_usage_errors_are_one_line_too(args, fragment, capsys):
+    from tractive.cli import main
+
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and fragment in err and err.count("\n") == 1
+
+
+def test_help_and_version_exit_zero(capsys):
+    from tractive.cli import main
+
+    assert main(["--help"]) == 0 and "Commands:" in capsys.readouterr().out
+    assert main(["simulate", "--help"]) == 0 and "--vehicle" in capsys.readouterr().out
+    assert main(["--version"]) == 0 and "version" in capsys.readouterr().out

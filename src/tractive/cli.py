@@ -418,10 +418,20 @@ def main(argv=None) -> int:
         args.remove("--debug")
         args.insert(0, "--debug")
     try:
-        cli.main(args=args, prog_name="tractive", standalone_mode=True)
+        rv = cli.main(args=args, prog_name="tractive", standalone_mode=False)
+    except click.UsageError as exc:  # an unknown option, a bad choice, a missing option: one line too
+        where = exc.ctx.command_path if exc.ctx is not None else "tractive"
+        click.echo(f"error: {exc.format_message()} (see '{where} --help')", err=True)
+        return exc.exit_code
+    except click.ClickException as exc:
+        click.echo(f"error: {exc.format_message()}", err=True)
+        return exc.exit_code
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        return EXIT_INTERNAL_ERROR
     except SystemExit as exc:
         return int(exc.code or 0)
-    return EXIT_OK
+    return rv if isinstance(rv, int) else EXIT_OK
 
 
 if __name__ == "__main__":  # pragma: no cover
