@@ -64,7 +64,7 @@ from typing import Any
 import numpy as np
 
 from .cycles import (DEFAULT_MAX_GAP_S, DriveCycle, _check_input_file, _cycle_from_table, _numbers, _read_only,
-                     _read_table, _repair_frame, _repaired_source, _vector, _where)
+                     _read_table, _repair_frame, _repaired_source, _vector, _where, repair_note)
 from .errors import InfeasibleDemandError, InvalidInputError
 from .validation import as_finite_array, check_scalar, suggest
 from .validation import printable as _printable
@@ -472,8 +472,7 @@ class _Prepared:
 def _prepare(run: MeasuredRun, window_s: float) -> _Prepared:
     t = run.time_s
     h = np.diff(t)
-    p = run.battery_power_w
-    e_step = 0.5 * (p[:-1] + p[1:]) * h
+    e_step = _step_energy_j(run.battery_power_w, h)
     idx = _window_index(t, window_s)
     n = int(idx[-1]) + 1
     measured = np.bincount(idx, weights=e_step, minlength=n)
@@ -482,6 +481,19 @@ def _prepare(run: MeasuredRun, window_s: float) -> _Prepared:
     if not scale > 0.0:
         raise InvalidInputError(f"measured run '{_printable(run.name)}' has no battery power (V * I is zero throughout)")
     return _Prepared(run, idx, n, lengths, measured, scale)
+
+
+def _run_list(runs, empty_message: str) -> list[MeasuredRun]:
+    """``runs`` (one MeasuredRun or several) as a non-empty list of MeasuredRun."""
+    if isinstance(runs, MeasuredRun):
+        runs = [runs]
+    runs = list(runs)
+    if not runs:
+        raise InvalidInputError(empty_message)
+    for i, r in enumerate(runs):
+        if not isinstance(r, MeasuredRun):
+            raise InvalidInputError(f"run {i} is not a MeasuredRun, got {type(r).__name__}")
+    return runs
 
 
 def _check_current_sign_of_run(prep: _Prepared, simulated_j: np.ndarray, who: str) -> None:
@@ -494,25 +506,39 @@ def _check_current_sign_of_run(prep: _Prepared, simulated_j: np.ndarray, who: st
             "use current_sign='discharge-negative' (--current-sign discharge-negative)")
 
 
-def _simulate_windows(vehicle: Vehicle, prep: _Prepared, fitting: bool = True) -> np.ndarray:
-    from .simulate import simulate
+def _step_energy_j(power_w: np.ndarray, step_s: np.ndarray) -> np.ndarray:
+    """Energy of each step from powers at the sample instants (trapezoids) [J]."""
+    return 0.5 * (power_w[:-1] + power_w[1:]) * step_s
+
+
+def _simulated_step_energy_j(vehicle: Vehicle, run: MeasuredRun, fitting: bool = True) -> np.ndarray:
+    """Battery terminal energy of each step of ``vehicle`` driving the run's measured trace,
+    integrated as the measured energy is (:func:`sample_power_w`, trapezoids) [J].
+
+    A vehicle that cannot follow the trace is an :class:`InvalidInputError` naming the run, worded
+    for the vehicle being fitted (``fitting``) or for a vehicle being checked.
+    """
+    from .simulate import ON_LIMIT_ADVICE, simulate
 
     try:
-        result = simulate(vehicle, prep.run.cycle, on_limit="error")
+        result = simulate(vehicle, run.cycle, on_limit="error")
     except InfeasibleDemandError as exc:
-        reason = str(exc).split(". Use on_limit=")[0]
+        reason = str(exc).removesuffix(ON_LIMIT_ADVICE)
         if fitting:
             raise InvalidInputError(
-                f"measured run '{_printable(prep.run.name)}': the vehicle being fitted cannot follow the measured speed "
+                f"measured run '{_printable(run.name)}': the vehicle being fitted cannot follow the measured speed "
                 f"({reason}). The base vehicle's motor and battery limits must cover what the measured car did; raise "
                 "them in the base vehicle file") from None
         raise InvalidInputError(
-            f"measured run '{_printable(prep.run.name)}': vehicle '{_printable(vehicle.name)}' cannot follow the measured "
+            f"measured run '{_printable(run.name)}': vehicle '{_printable(vehicle.name)}' cannot follow the measured "
             f"speed ({reason}); its motor and battery limits are below what the measured car did") from None
-    step_power = result.timeseries["battery_power_w"].to_numpy()[1:]
-    h = np.diff(prep.run.time_s)
-    p = sample_power_w(step_power, h)
-    return np.bincount(prep.window, weights=0.5 * (p[:-1] + p[1:]) * h, minlength=prep.n_windows)
+    h = np.diff(run.time_s)
+    return _step_energy_j(sample_power_w(result.timeseries["battery_power_w"].to_numpy()[1:], h), h)
+
+
+def _simulate_windows(vehicle: Vehicle, prep: _Prepared, fitting: bool = True) -> np.ndarray:
+    return np.bincount(prep.window, weights=_simulated_step_energy_j(vehicle, prep.run, fitting),
+                       minlength=prep.n_windows)
 
 
 def standstill_power_w(runs: MeasuredRun | Iterable[MeasuredRun], *, max_speed_m_per_s: float = 0.05) -> tuple[float, float]:
@@ -532,7 +558,7 @@ def standstill_power_w(runs: MeasuredRun | Iterable[MeasuredRun], *, max_speed_m
         still = (run.speed_m_per_s[:-1] <= max_speed_m_per_s) & (run.speed_m_per_s[1:] <= max_speed_m_per_s)
         p = run.battery_power_w
         h = np.diff(run.time_s)
-        energy += float(np.sum((0.5 * (p[:-1] + p[1:]) * h)[still]))
+        energy += float(np.sum(_step_energy_j(p, h)[still]))
         seconds += float(np.sum(h[still]))
     return (energy / seconds if seconds > 0 else float("nan")), seconds
 
@@ -744,14 +770,7 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         No runs, too few windows, a parameter the runs cannot determine (naming it and what data
         would), a base vehicle that cannot follow a measured trace, or a reversed current sign.
     """
-    if isinstance(runs, MeasuredRun):
-        runs = [runs]
-    runs = list(runs)
-    if not runs:
-        raise InvalidInputError("calibration needs at least one measured run, got none")
-    for i, r in enumerate(runs):
-        if not isinstance(r, MeasuredRun):
-            raise InvalidInputError(f"run {i} is not a MeasuredRun, got {type(r).__name__}")
+    runs = _run_list(runs, "calibration needs at least one measured run, got none")
     names = [r.name for r in runs]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -773,7 +792,7 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
     lower = np.array([b[1] for b in bounds])
     upper = np.array([b[2] for b in bounds])
     x0 = np.array([PARAMETERS[k].value(base_rl) for k in keys])
-    if "regen.max_deceleration_m_per_s2" in keys and math.isinf(base_rl.regen.max_deceleration_m_per_s2 or math.inf):
+    if "regen.max_deceleration_m_per_s2" in keys and np.isinf(x0[keys.index("regen.max_deceleration_m_per_s2")]):
         # no limit in the base: start at half the hardest measured deceleration, where it acts
         x0[keys.index("regen.max_deceleration_m_per_s2")] = 0.5 * max(_hardest_deceleration(r) for r in runs)
     x0 = np.clip(x0, lower, upper)
@@ -973,11 +992,12 @@ def _measured_paths(measured_paths) -> list:
 
 def _read_runs(measured_paths, current_sign: str, repair: bool) -> list[MeasuredRun]:
     """Read the ``--measured`` files; with ``repair``, say on stderr what was changed in each."""
-    from .cli import note_repairs
+    import click
 
     runs = [read_measured_csv(p, current_sign=current_sign, repair=repair) for p in measured_paths]
     for r in runs:
-        note_repairs(r.source)
+        if (note := repair_note(r.source)) is not None:
+            click.echo(note, err=True)
     return runs
 
 
@@ -1045,16 +1065,11 @@ def energy_traces(vehicle: Vehicle, run: MeasuredRun) -> tuple[np.ndarray, np.nd
     Returns ``(time_s, measured_j, simulated_j)``, both integrated alike (trapezoids of the values
     at the sample instants, see :func:`sample_power_w`).
     """
-    from .simulate import simulate
+    def cumulative(e_step):
+        return np.concatenate([[0.0], np.cumsum(e_step)])
 
-    h = np.diff(run.time_s)
-    sim = sample_power_w(simulate(vehicle, run.cycle, on_limit="error").timeseries["battery_power_w"].to_numpy()[1:], h)
-    meas = run.battery_power_w
-
-    def cumulative(p):
-        return np.concatenate([[0.0], np.cumsum(0.5 * (p[:-1] + p[1:]) * h)])
-
-    return run.time_s, cumulative(meas), cumulative(sim)
+    measured = _step_energy_j(run.battery_power_w, np.diff(run.time_s))
+    return run.time_s, cumulative(measured), cumulative(_simulated_step_energy_j(vehicle, run, fitting=False))
 
 
 def validate_measured(vehicle: Vehicle, runs: MeasuredRun | Iterable[MeasuredRun], *,
@@ -1065,20 +1080,16 @@ def validate_measured(vehicle: Vehicle, runs: MeasuredRun | Iterable[MeasuredRun
     mean and largest absolute energy error (simulated minus measured terminal energy, in % of the
     measured). A vehicle that cannot follow a measured trace is an :class:`InvalidInputError`.
     """
-    if isinstance(runs, MeasuredRun):
-        runs = [runs]
-    runs = list(runs)
-    if not runs:
-        raise InvalidInputError("give at least one measured run (--measured FILE.csv)")
+    runs = _run_list(runs, "give at least one measured run (--measured FILE.csv)")
     rows = [evaluate_run(vehicle, r, window_s=window_s) for r in runs]
-    errors = [abs(r["energy_error_percent"]) for r in rows if r["energy_error_percent"] is not None]
-    worst = max(rows, key=lambda r: abs(r["energy_error_percent"] or 0.0))
+    rated = [r for r in rows if r["energy_error_percent"] is not None]  # (a run with no net energy has none)
+    worst = max(rated, key=lambda r: abs(r["energy_error_percent"]), default=None)
+    errors = np.array([r["energy_error_percent"] for r in rated])
     stats = {"n_runs": len(rows),
-             "mean_abs_energy_error_percent": float(np.mean(errors)) if errors else None,
-             "max_abs_energy_error_percent": float(max(errors)) if errors else None,
-             "max_abs_energy_error_at": worst["name"] if errors else None,
-             "mean_energy_error_percent": float(np.mean([r["energy_error_percent"] for r in rows
-                                                         if r["energy_error_percent"] is not None])) if errors else None}
+             "mean_abs_energy_error_percent": float(np.mean(np.abs(errors))) if rated else None,
+             "max_abs_energy_error_percent": float(np.max(np.abs(errors))) if rated else None,
+             "max_abs_energy_error_at": worst["name"] if rated else None,
+             "mean_energy_error_percent": float(np.mean(errors)) if rated else None}
     return {"vehicle": vehicle.name, "window_s": window_s, "runs": rows, "statistics": stats}
 
 

@@ -165,19 +165,14 @@ def cycles_cmd(as_json):
 def _load_cycle_arg(value: str, repair: bool = False):
     from pathlib import Path
 
-    from .cycles import load_cycle, read_cycle_csv
+    from .cycles import load_cycle, read_cycle_csv, repair_note
 
     if value.lower().endswith(".csv") or Path(value).is_file():
         cycle = read_cycle_csv(value, repair=repair)
-        note_repairs(cycle.source)
+        if (note := repair_note(cycle.source)) is not None:
+            click.echo(note, err=True)  # what --repair changed in the file
         return cycle
     return load_cycle(value)
-
-
-def note_repairs(source: str) -> None:
-    """Say on stderr what ``--repair`` changed in a file (its ``source`` carries the list)."""
-    if "(repaired: " in source:
-        click.echo(f"note: {source}", err=True)
 
 
 _REPAIR_HELP = ("Clean a logged CSV first: drop rows without a time, merge repeated times, fill gaps of up to 5 s by "

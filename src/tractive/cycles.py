@@ -56,6 +56,7 @@ __all__ = [
     "cycle_table",
     "load_cycle",
     "read_cycle_csv",
+    "repair_note",
     "write_cycle_csv",
     "TIME_COLUMN",
     "SPEED_COLUMNS",
@@ -679,8 +680,8 @@ def _repair_frame(frame: pd.DataFrame, label: str, extra_columns=(), max_gap_s: 
             raise InvalidInputError(f"{label}: missing value in column '{name}' at {_where(idx[i])} cannot be filled: "
                                     f"no value {'before' if miss[0] else 'after'} it")
         good = np.flatnonzero(~miss)
-        after = good[np.searchsorted(good, np.flatnonzero(miss))]
-        before = good[np.searchsorted(good, np.flatnonzero(miss)) - 1]
+        pos = np.searchsorted(good, np.flatnonzero(miss))
+        after, before = good[pos], good[pos - 1]
         gaps = t[after] - t[before]
         worst = int(np.argmax(gaps))
         if gaps[worst] > max_gap_s:
@@ -693,8 +694,16 @@ def _repair_frame(frame: pd.DataFrame, label: str, extra_columns=(), max_gap_s: 
     return repaired, notes
 
 
+_REPAIRED = " (repaired: "
+
+
 def _repaired_source(source: str, notes: list) -> str:
-    return f"{source} (repaired: {'; '.join(notes)})" if notes else source
+    return f"{source}{_REPAIRED}{'; '.join(notes)})" if notes else source
+
+
+def repair_note(source: str) -> str | None:
+    """The line to show a user for a trace read with ``repair=True`` (None when nothing changed)."""
+    return f"note: {source}" if _REPAIRED in source else None
 
 
 def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.ndarray) -> np.ndarray:

@@ -75,6 +75,10 @@ _LIMIT_UNITS = {"motor power": ("kW", 1e-3), "motor torque": ("N m", 1.0), "moto
                 "battery power": ("kW", 1e-3)}
 
 
+#: The end of a trace-miss message under ``on_limit='error'``: what to do about it.
+ON_LIMIT_ADVICE = ". Use on_limit='continue' (--on-limit continue) to run at the achievable speed"
+
+
 def check_run_arguments(cycle, on_limit: str) -> None:
     """Refuse a cycle that is not a DriveCycle and an unknown ``on_limit``."""
     if not isinstance(cycle, DriveCycle):
@@ -100,8 +104,7 @@ def raise_for_kernel_problems(row: np.ndarray, cycle: DriveCycle, on_limit: str,
             unit, scale = _LIMIT_UNITS[name]
             parts.append(f"{name} exceeded in {int(count)} step(s) from t = {col('limit_first_s_' + key):g} s, "
                          f"worst by {col('limit_worst_' + key) * scale:.3g} {unit} at t = {col('limit_worst_s_' + key):g} s")
-        advice = (". Use on_limit='continue' (--on-limit continue) to run at the achievable speed"
-                  if on_limit == "error" else ", even at the lowest speed it could reach")
+        advice = ON_LIMIT_ADVICE if on_limit == "error" else ", even at the lowest speed it could reach"
         raise InfeasibleDemandError(f"{label}the vehicle cannot follow the cycle: " + "; ".join(parts) + advice)
     empty_at = col("battery_out_of_charge_at_s")
     if np.isfinite(empty_at):
