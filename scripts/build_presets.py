@@ -515,6 +515,15 @@ INVERTER_CANDIDATES = {"lumped": None,
                        "split_sic_gain_3": {"sic": SIC_INVERTER_EFFICIENCY, "si_igbt": SIC_INVERTER_EFFICIENCY - 0.03},
                        "split_sic_gain_5": {"sic": SIC_INVERTER_EFFICIENCY, "si_igbt": SIC_INVERTER_EFFICIENCY - 0.05}}
 INVERTER_DEFAULT = "split_sic_gain_5"
+#: The drive unit's drag in the road load (rule R-motor-map). The EPA target coefficients come from a coast-down
+#: on the road in neutral, with the motor turning and its inverter off: the drag the spinning drive unit puts on
+#: the car at zero torque is already in A, B and C. ``added``: the map's loss at zero torque is added on top of
+#: the road load; ``in_road_load``: the map's loss is the loss over that drag (the loss model minus the part
+#: present with the inverter off: windage and friction for every type, and the magnets' iron loss of a
+#: permanent-magnet motor; the induction motor's and the separately excited motor's iron loss need the
+#: excitation the inverter provides, the constant c_0 and the magnetising or field loss likewise).
+DRAG_CANDIDATES = {"added": False, "in_road_load": True}
+DRAG_DEFAULT = "added"
 DEFAULT_INVERTER = "si_igbt"
 INVERTER_NAMES = {"sic": "silicon-carbide MOSFET", "si_igbt": "silicon IGBT"}
 
@@ -533,7 +542,7 @@ MAP_TORQUE_FRACTIONS = (0.0, 0.01, 0.02, 0.04, 0.07, 0.1, 0.15, 0.2, 0.3, 0.4, 0
 
 
 def motor_loss_w(motor: str, power_w: float, speed_rad_s: float, torque_n_m: float, base_speed_rad_s: float,
-                 noload=None, with_inverter: bool | None = None) -> float:
+                 noload=None, with_inverter: bool | None = None, drag: str | None = None) -> float:
     """Loss of the motor type's model [W] at a shaft operating point (the one loss model per type).
 
     The torque-dependent copper term scales with the rated power (``P c_cu x^2``: the same loss fraction at
@@ -541,7 +550,9 @@ def motor_loss_w(motor: str, power_w: float, speed_rad_s: float, torque_n_m: flo
     loss) are those of the 150 kW reference unit scaled by ``(P / 150 kW)^s`` and a magnitude ``m``
     (``NOLOAD_SCALING``: the exponent and magnitude chosen on the development half, see the README).
     ``with_inverter`` False leaves out the constant c_0, which stands for the inverter when the map is of
-    motor and inverter together (rule R-inverter; default: as INVERTER_DEFAULT).
+    motor and inverter together (rule R-inverter; default: as INVERTER_DEFAULT). ``drag`` (a DRAG_CANDIDATES
+    key, default DRAG_DEFAULT) ``in_road_load`` leaves out the drag present with the inverter off, which the
+    coast-down road load already holds.
     """
     s_exp, magnitude = NOLOAD_SCALING[NOLOAD_DEFAULT] if noload is None else noload
     if with_inverter is None:
@@ -551,7 +562,10 @@ def motor_loss_w(motor: str, power_w: float, speed_rad_s: float, torque_n_m: flo
     y = speed_rad_s / base_speed_rad_s
     flux = min(1.0, 1.0 / (y * y)) if y > 0 else 1.0
     p_noload = REFERENCE_POWER_W * (power_w / REFERENCE_POWER_W) ** s_exp * magnitude
-    frac = c["c_fe"] * y**1.5 + c["c_w"] * y**3 + (c["c_0"] if with_inverter else 0.0)
+    drag_in_road_load = DRAG_CANDIDATES[DRAG_DEFAULT if drag is None else drag]
+    iron = 0.0 if drag_in_road_load and motor == "pmsm" else c["c_fe"] * y**1.5
+    windage = 0.0 if drag_in_road_load else c["c_w"] * y**3
+    frac = iron + windage + (c["c_0"] if with_inverter else 0.0)
     if motor == "induction":
         frac += c["c_mag"] * flux
     elif motor == "eesm":
@@ -560,7 +574,7 @@ def motor_loss_w(motor: str, power_w: float, speed_rad_s: float, torque_n_m: flo
 
 
 def motor_map(motor: str, power_w: float, max_speed: float, max_torque: float, base_speed: float, noload=None,
-              with_inverter: bool | None = None):
+              with_inverter: bool | None = None, drag: str | None = None):
     """Speed axis, torque axis and efficiency table of a motor type's loss model."""
     speeds = [max_speed * f for f in MAP_SPEED_FRACTIONS]
     torques = [max_torque * f for f in MAP_TORQUE_FRACTIONS]
@@ -571,7 +585,7 @@ def motor_map(motor: str, power_w: float, max_speed: float, max_torque: float, b
             ww = speeds[1] if i == 0 else w
             tt = torques[1] if j == 0 else t
             shaft = ww * tt
-            row.append(clean(shaft / (shaft + motor_loss_w(motor, power_w, ww, tt, base_speed, noload, with_inverter))))
+            row.append(clean(shaft / (shaft + motor_loss_w(motor, power_w, ww, tt, base_speed, noload, with_inverter, drag))))
         table.append(tuple(row))
     return tuple(clean(x) for x in speeds), tuple(clean(x) for x in torques), tuple(table)
 
@@ -1261,6 +1275,12 @@ def epa_readme_section(presets: list[Preset], epa: list[dict]) -> list[str]:
                           "map of the motor alone (no c_0), converter efficiency " + ", ".join(
                               f"{INVERTER_NAMES[semi]} {eta:g}" for semi, eta in v.items()))
             for k, v in INVERTER_CANDIDATES.items()) + f". Chosen: `{INVERTER_DEFAULT}`.",
+        "",
+        "Drive-unit drag candidates: `added` (the map's whole loss on top of the road load) and `in_road_load` (the "
+        "map's loss less the drag present with the inverter off, which the EPA coast-down that gives A, B and C "
+        "already holds: windage and friction for every type and the magnets' iron loss of a permanent-magnet motor). "
+        f"Chosen: `{DRAG_DEFAULT}`: `in_road_load` lowered every development car, most the ones already predicted "
+        "low, and no combination with it reached the chosen one's sum (below).",
         "",
         "Auxiliary-load candidates: " + ", ".join(f"`{k}` {v:g} W" for k, v in AUX_CANDIDATES.items())
         + " (`measured_car_standstill`: the dynamometer runs' mean standstill power, -10.5 W over 213 s, taken as 0; "

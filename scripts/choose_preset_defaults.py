@@ -5,7 +5,7 @@
 
     PYTHONPATH=src .venv/bin/python scripts/choose_preset_defaults.py --at-chosen-braking
 
-For every combination of the candidates in scripts/build_presets.py (NOLOAD_SCALING,
+For every combination of the candidates in scripts/build_presets.py (NOLOAD_SCALING, DRAG_CANDIDATES,
 INVERTER_CANDIDATES, REGEN_CANDIDATES, AUX_CANDIDATES) it simulates the presets of the development
 half only (tractive.studies.epa.split_of; flagged references left out) on UDDS and HWFET and prints
 bias, mean |error| and worst |error| per cycle. ``--at-chosen-braking`` holds the braking and the
@@ -38,13 +38,13 @@ dev = refs[(refs["split"] == "development") & (refs["flag"] == "")]
 specs = {s["name"]: s for s in bp.EPA_PRESETS}
 cyc = {c: load_cycle(c) for c in ("udds", "hwfet")}
 rows = []
-for (nk, nv), ik in itertools.product(bp.NOLOAD_SCALING.items(), bp.INVERTER_CANDIDATES):
+for (nk, nv), ik, dk in itertools.product(bp.NOLOAD_SCALING.items(), bp.INVERTER_CANDIDATES, bp.DRAG_CANDIDATES):
     maps, conv = {}, {}
     for name in dev["preset"].unique():
         v = load_vehicle(name); m = v.motor
         mt = bp._value(specs[name], "motor"); mt = mt[0] if mt else bp.DEFAULT_MOTOR
         maps[name] = bp.motor_map(mt, m.max_power_w, m.max_speed_rad_per_s, m.max_torque_n_m, bp.BASE_SPEED_RAD_S, nv,
-                                  bp.inverter_in_map(ik))[2]
+                                  bp.inverter_in_map(ik), dk)[2]
         semi = bp._value(specs[name], "inverter")
         conv[name] = bp.inverter_efficiency(semi[0] if semi else bp.DEFAULT_INVERTER, ik)
     for (rk, rv), (ak, av) in itertools.product(regen_candidates.items(), aux_candidates.items()):
@@ -58,4 +58,4 @@ for (nk, nv), ik in itertools.product(bp.NOLOAD_SCALING.items(), bp.INVERTER_CAN
         out = []
         for c, e in errs.items():
             e = np.array(e); out.append(f"{c}: bias {e.mean():+5.1f} mean {np.abs(e).mean():4.1f} worst {np.abs(e).max():4.1f}")
-        print(f"{nk:20s} {ik:17s} {rk:22s} {ak:24s}", " | ".join(out), flush=True)
+        print(f"{nk:20s} {ik:17s} {dk:13s} {rk:22s} {ak:24s}", " | ".join(out), flush=True)

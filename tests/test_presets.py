@@ -460,6 +460,7 @@ def test_motor_map_is_the_documented_loss_model(name, motor):
     readme = (VEHICLES / "README.md").read_text(encoding="utf-8")
     assert "Chosen: `reference_unit_half` (s = 0, m = 0.5)" in readme
     assert "Chosen: `split_sic_gain_5`." in readme
+    assert "Chosen: `added`" in readme  # the drive unit's drag at zero torque is in the map (DRAG_CANDIDATES)
     m = load_vehicle(name).motor
     assert m.type == "speed_torque_map"
     base = 150e3 / 312.0
