@@ -530,3 +530,28 @@ def test_friction_coefficient_of_3_is_refused(tmp_path, capsys):
     assert main(["performance", "--vehicle", str(path)]) == 2
     err = capsys.readouterr().err
     assert "performance.tyre_friction_coefficient = 3" in err and "> 0 and <= 2" in err
+
+
+def test_measured_runs_listed_after_one_option_as_a_shell_pattern_gives_them(tmp_path, monkeypatch, capsys):
+    # `--measured trip*.csv`: the shell gives the first file to the option and the rest as arguments
+    runs = Path(__file__).resolve().parents[1] / "examples" / "measured"
+    monkeypatch.chdir(runs)
+    names = ["hwfet.csv", "steady_100kmh.csv", "udds.csv"]
+    repeated = [a for n in names for a in ("--measured", n)]
+    assert main(["calibrate", *repeated, "--base", "tesla_model_3_rwd_2022", "--out", str(tmp_path / "a.toml"),
+                 "--parameters", "a,c", "--json"]) == 0
+    one = json.loads(capsys.readouterr().out)
+    assert main(["calibrate", "--measured", *names, "--base", "tesla_model_3_rwd_2022", "--out", str(tmp_path / "b.toml"),
+                 "--parameters", "a,c", "--json"]) == 0
+    other = json.loads(capsys.readouterr().out)
+    assert [r["name"] for r in other["runs"]] == [r["name"] for r in one["runs"]] == ["hwfet", "steady_100kmh", "udds"]
+    assert (tmp_path / "a.toml").read_text().replace("a.toml", "") == (tmp_path / "b.toml").read_text().replace("b.toml", "")
+    assert main(["validate", "--vehicle", str(tmp_path / "b.toml"), "--measured", "us06.csv", "udds.csv", "--json"]) == 0
+    assert [r["name"] for r in json.loads(capsys.readouterr().out)["runs"]] == ["us06", "udds"]
+    # files without --measured are not taken for runs silently
+    assert main(["calibrate", "udds.csv", "--base", "tesla_model_3_rwd_2022", "--out", str(tmp_path / "c.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "give the measured runs with --measured" in err and err.count("\n") == 1
+    assert main(["calibrate", "--base", "tesla_model_3_rwd_2022", "--out", str(tmp_path / "c.toml")]) == 2
+    assert "give at least one measured run" in capsys.readouterr().err
+    assert not (tmp_path / "c.toml").exists()

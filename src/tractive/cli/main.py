@@ -737,9 +737,22 @@ def vehicle_export_cmd(name, settings, out, force):
     click.echo(f"wrote {out}", err=True)
 
 
+def _measured_args(measured, more, required: bool = True) -> list:
+    """The runs of ``--measured`` and the file arguments after it (``--measured trip*.csv`` gives the
+    shell's list of files: the first to the option, the rest as arguments)."""
+    if more and not measured:
+        raise InvalidInputError(f"{more[0]} is not an option's value: give the measured runs with --measured "
+                                "FILE.csv [FILE.csv ...]")
+    if required and not measured:
+        raise InvalidInputError("give at least one measured run (--measured FILE.csv)")
+    return [*measured, *more]
+
+
 @cli.command("calibrate")
-@click.option("--measured", "measured", multiple=True, required=True, type=click.Path(dir_okay=False),
-              help="Measured run CSV (time_s, speed_m_per_s or speed_kmh, battery_voltage_v, battery_current_a); repeat for more runs.")
+@click.option("--measured", "measured", multiple=True, type=click.Path(dir_okay=False),
+              help="Measured run CSV (time_s, speed_m_per_s or speed_kmh, battery_voltage_v, battery_current_a); repeat "
+                   "for more runs, or list them after it (--measured trip*.csv).")
+@click.argument("more_measured", nargs=-1, metavar="[RUN.csv]...", type=click.Path(dir_okay=False))
 @click.option("--base", required=True, help="Vehicle to start from: preset name or TOML file.")
 @click.option("--out", required=True, type=click.Path(dir_okay=False), help="Vehicle TOML file to write.")
 @click.option("--current-sign", type=click.Choice(["discharge-positive", "discharge-negative"]), default="discharge-positive",
@@ -759,14 +772,18 @@ def vehicle_export_cmd(name, settings, out, force):
 @click.option("--thermal/--no-thermal", "thermal", default=None,
               help="Give the base the thermal tables it lacks ([cabin], [hvac], [pack_thermal], [warm_up] with their "
                    "defaults); default: when the runs' ambient temperatures span 5 K or more.")
-def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force, as_json, repair, grade_smoothing_m,
-                  ambient_c, hvac_first, thermal):
-    """Fit road load, mass, regeneration and auxiliary load (and thermal parameters) to measured runs; write a vehicle file."""
+def calibrate_cmd(measured, more_measured, base, out, current_sign, parameters, window_s, force, as_json, repair,
+                  grade_smoothing_m, ambient_c, hvac_first, thermal):
+    """Fit road load, mass, regeneration and auxiliary load (and thermal parameters) to measured runs; write a vehicle file.
+
+    The runs are the --measured files and any RUN.csv after them (as a shell pattern gives them).
+    """
     from tractive.cli.studies import calibrate_cli
 
+    measured = _measured_args(measured, more_measured)
     keys = [p.strip() for p in parameters.split(",") if p.strip()] if parameters else None
     _notice_compile()
-    calibrate_cli(list(measured), base, out, current_sign, force, as_json, parameters=keys, window_s=window_s,
+    calibrate_cli(measured, base, out, current_sign, force, as_json, parameters=keys, window_s=window_s,
                   repair=repair, grade_smoothing_m=grade_smoothing_m, ambient_temperature_c=ambient_c,
                   hvac_first=hvac_first, thermal=thermal)
 
@@ -777,7 +794,9 @@ def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force
                    "measured_validation.csv/.json/.png.")
 @click.option("--vehicle", default=None, help="With --measured: the vehicle to check (preset name or TOML file).")
 @click.option("--measured", "measured", multiple=True, type=click.Path(dir_okay=False),
-              help="Measured run CSV (as for calibrate) to predict with --vehicle; repeat for more runs.")
+              help="Measured run CSV (as for calibrate) to predict with --vehicle; repeat for more runs, or list them "
+                   "after it (--measured trip*.csv).")
+@click.argument("more_measured", nargs=-1, metavar="[RUN.csv]...", type=click.Path(dir_okay=False))
 @click.option("--current-sign", type=click.Choice(["discharge-positive", "discharge-negative"]), default="discharge-positive",
               show_default=True, help="With --measured: sign convention of battery_current_a in the files.")
 @click.option("--window", "window_s", type=float, default=10.0, show_default=True,
@@ -791,11 +810,12 @@ def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force
 @click.option("--set", "settings", multiple=True, metavar="SECTION.KEY=VALUE", help="With --measured: " + _SET_HELP)
 @click.option("--html", "html", type=click.Path(dir_okay=False), default=None,
               help="With --measured: " + _HTML_HELP)
-def validate_cmd(out, vehicle, measured, current_sign, window_s, force, as_json, repair, grade_smoothing_m, ambient_c,
-                 settings, html):
+def validate_cmd(out, vehicle, measured, more_measured, current_sign, window_s, force, as_json, repair, grade_smoothing_m,
+                 ambient_c, settings, html):
     """Run the presets that have reference figures (EPA 2022 test car list, shipped with the package)
     against them, or, with --vehicle and --measured, predict measured runs with one vehicle and
     report the errors."""
+    measured = _measured_args(measured, more_measured, required=False)
     if measured or vehicle is not None:
         from tractive.cli.studies import validate_measured_cli
 
