@@ -555,3 +555,34 @@ def test_measured_runs_listed_after_one_option_as_a_shell_pattern_gives_them(tmp
     assert main(["calibrate", "--base", "tesla_model_3_rwd_2022", "--out", str(tmp_path / "c.toml")]) == 2
     assert "give at least one measured run" in capsys.readouterr().err
     assert not (tmp_path / "c.toml").exists()
+
+
+def test_on_limit_continue_goes_past_an_empty_pack_and_an_unreachable_speed(tmp_path, capsys):
+    import numpy as np
+
+    # 1 Hz, 20 minutes: a gentle start to 200 km/h on the flat (beyond the Bolt's top speed)
+    t = np.arange(0.0, 1201.0)
+    kmh = np.minimum(200.0, t * 2.0)
+    pd.DataFrame({"time_s": t, "speed_kmh": kmh}).to_csv(tmp_path / "fast.csv", index=False)
+    args = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", str(tmp_path / "fast.csv"), "--json"]
+    assert main(args) == 3  # the default stops at the limit
+    assert "cannot follow the cycle" in capsys.readouterr().err
+    assert main([*args, "--on-limit", "continue"]) == 0
+    captured = capsys.readouterr()
+    s = json.loads(captured.out)
+    assert s["trace_miss_s"] > 1000 and s["distance_m"] < s["cycle_distance_m"]
+    assert s["battery_out_of_charge_at_s"] is None
+    (note,) = [line for line in captured.err.splitlines() if "follow the cycle" in line]
+    assert "warning" not in captured.err
+    assert note.startswith(f"note: the vehicle could not follow the cycle for {s['trace_miss_s']:g} s")
+    # a pack of 2 A h cannot finish it: the run goes on, and the JSON and one line on stderr say where it ran out
+    small = [*args, "--on-limit", "continue", "--set", "battery.capacity_ah=2"]
+    assert main(small) == 0
+    captured = capsys.readouterr()
+    s = json.loads(captured.out)
+    assert s["duration_s"] == 1200.0 and s["soc_end"] < 0.0
+    at, where = s["battery_out_of_charge_at_s"], s["battery_out_of_charge_distance_m"]
+    assert 0.0 < at < 1200.0 and 0.0 < where < s["distance_m"]
+    warning = captured.err.strip().splitlines()[-1]
+    assert warning.startswith(f"warning: the pack is empty (SOC below 0) at t = {at:g} s, after {where / 1e3:.2f} km")
+    assert abs(s["energy_balance_residual_relative"]) < 1e-9

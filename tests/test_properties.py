@@ -9,7 +9,8 @@ time steps (:func:`cycles`). The properties:
 - regeneration never creates energy: the energy into the battery while braking is at most the
   braking energy at the wheels;
 - the SOC stays within ``[soc_min, soc_max]``, or the summary says it left the window (and when);
-  a pack too small for the cycle raises InfeasibleDemandError naming the empty battery;
+  a pack too small for the cycle raises InfeasibleDemandError naming the empty battery, and with
+  on_limit="continue" runs to the end with the summary naming when and where the pack ran out;
 - ``Vehicle.to_toml`` -> ``read_vehicle_toml`` gives back an equal vehicle;
 - road load rises with speed on the flat in still air, and is zero at rest on the flat.
 
@@ -20,6 +21,7 @@ simulation may be slow to warm up.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -184,7 +186,12 @@ def test_soc_stays_in_window_or_the_run_says_why(vehicle, cycle, on_limit):
     s = result.summary
     inside = bool(np.all((soc >= b.soc_min - 1e-12) & (soc <= b.soc_max + 1e-12)))
     event("SOC stays in the window" if inside else "SOC leaves the window")
-    assert np.all((soc >= 0.0) & (soc <= 1.0))  # beyond 0..1 the run raises instead
+    # beyond 0..1 the run raises instead, or with on_limit='continue' the summary says when
+    out = (soc < 0.0) | (soc > 1.0)
+    if on_limit == "error" or not out.any():
+        assert not out.any() and s["battery_out_of_charge_at_s"] is None
+    else:
+        assert s["battery_out_of_charge_at_s"] == float(result.timeseries["time_s"].iloc[int(np.argmax(out))])
     if inside:
         assert s["soc_window_left"] is False and s["soc_window_left_at_s"] is None
     else:
@@ -228,9 +235,18 @@ def test_empty_battery_raises_infeasible_demand(vehicle, speed, duration):
         simulate(small, cycle)
     message = str(err.value)
     assert "empty (SOC below 0)" in message and "\n" not in message
-    # the same with on_limit='continue': the limit policy does not hide an empty battery
-    with pytest.raises(InfeasibleDemandError, match="empty"):
-        simulate(small, cycle, on_limit="continue")
+    # with on_limit='continue' the run goes on to the end of the cycle and the summary says when and
+    # where the pack ran out (the time the error names); the ledger still closes
+    at = float(re.search(r"at t = (\S+) s", message).group(1))
+    r = simulate(small, cycle, on_limit="continue")
+    s = r.summary
+    assert s["battery_out_of_charge_at_s"] == pytest.approx(at, rel=1e-5) and s["soc_min_reached"] < 0.0
+    assert s["duration_s"] == cycle.time_s[-1] - cycle.time_s[0] and s["distance_m"] == pytest.approx(s["cycle_distance_m"])
+    ts = r.timeseries
+    k = int(np.searchsorted(ts["time_s"].to_numpy(), s["battery_out_of_charge_at_s"]))
+    assert ts["soc"].iloc[k] < 0.0 <= ts["soc"].iloc[k - 1]
+    assert s["battery_out_of_charge_distance_m"] == ts["distance_m"].iloc[k]
+    assert abs(r.ledger.residual_j) <= 1e-9 * r.ledger.throughput_j
 
 
 # --------------------------------------------------------------------------------------------------

@@ -166,9 +166,9 @@ def check_run_arguments(cycle, on_limit: str) -> None:
 
 
 def raise_for_kernel_problems(row: np.ndarray, cycle: DriveCycle, on_limit: str, capacity_ah: float, soc0: float,
-                              label: str = "") -> None:
+                              label: str = "", *, out_of_charge: bool = True) -> None:
     """Raise the error a kernel summary row calls for: a trace miss (``on_limit='error'``, or a
-    step that no speed could satisfy) or a battery out of charge."""
+    step that no speed could satisfy) or, unless ``out_of_charge`` is false, a battery out of charge."""
     def col(name):
         return row[engine.SUMMARY_COLUMNS.index(name)]
 
@@ -185,7 +185,7 @@ def raise_for_kernel_problems(row: np.ndarray, cycle: DriveCycle, on_limit: str,
         advice = ON_LIMIT_ADVICE if on_limit == "error" else ", even at the lowest speed it could reach"
         raise InfeasibleDemandError(f"{label}the vehicle cannot follow the cycle: " + "; ".join(parts) + advice)
     empty_at = col("battery_out_of_charge_at_s")
-    if np.isfinite(empty_at):
+    if out_of_charge and np.isfinite(empty_at):
         state = "empty (SOC below 0)" if col("soc_min_reached") < 0.0 else "overfull (SOC above 1)"
         raise InfeasibleDemandError(
             f"{label}the battery is {state} at t = {empty_at:g} s: the cycle needs more charge than the pack can "
@@ -205,8 +205,12 @@ def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", in
         The drive cycle (:func:`tractive.cycles.library.load_cycle` loads built-in cycles).
     on_limit
         ``'error'``: a demand beyond the motor's, battery's or tyres' limits raises
-        :class:`InfeasibleDemandError`. ``'continue'``: run at the achievable speed and report
-        the trace miss.
+        :class:`InfeasibleDemandError`, and so does a pack that runs out of charge (SOC below 0,
+        or above 1). ``'continue'``: run at the achievable speed and report the trace miss; a pack
+        that runs out of charge is reported too (``battery_out_of_charge_at_s`` and
+        ``battery_out_of_charge_distance_m`` in the summary) and the run goes on to the end of the
+        cycle, so the energies are what the whole cycle needs (beyond that point the battery
+        model is extrapolated: read them as the cycle's demand, not as what the pack can give).
     initial_soc
         SOC at the start (default: the battery's ``initial_soc``, else its ``soc_max``).
     stop_at_soc
@@ -242,7 +246,7 @@ def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", in
     summary, series = engine.run_kernel(arrays, cycle, on_limit=on_limit, stop_at_soc=stop_at_soc, series_for=(0,),
                                         series_columns=columns)
     row = summary[0]
-    raise_for_kernel_problems(row, cycle, on_limit, b.capacity_ah, float(soc0))
+    raise_for_kernel_problems(row, cycle, on_limit, b.capacity_ah, float(soc0), out_of_charge=on_limit == "error")
     steps = int(row[engine.SUMMARY_COLUMNS.index("steps_done")])
     return simulation_result(vehicle, cycle, name, row, series[0, :steps], float(soc0), columns=columns)
 
@@ -324,6 +328,8 @@ def simulation_result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray
     distance_m = s["distance_m"]
     terminal = ledger["battery_terminal_energy_j"]
     window_at = s["soc_window_left_at_s"]
+    empty_at = s["battery_out_of_charge_at_s"]
+    empty_k = int(np.searchsorted(t, empty_at)) if np.isfinite(empty_at) else None
     summary = {
         "vehicle": vehicle.name,
         "cycle": cycle.name,
@@ -342,6 +348,8 @@ def simulation_result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray
         "soc_min_reached": s["soc_min_reached"],
         "soc_window_left": bool(np.isfinite(window_at)),
         "soc_window_left_at_s": float(window_at) if np.isfinite(window_at) else None,
+        "battery_out_of_charge_at_s": float(empty_at) if empty_k is not None else None,
+        "battery_out_of_charge_distance_m": float(block[_FLOAT_COLUMNS.index("distance_m"), empty_k]) if empty_k is not None else None,
         "trace_miss_s": s["trace_miss_s"],
         "trace_miss_max_speed_deficit_m_per_s": s["trace_miss_max_speed_deficit_m_per_s"],
         "limited_steps_in_cycle": int(s["limited_steps_in_cycle"]),

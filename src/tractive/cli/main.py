@@ -398,13 +398,29 @@ def _format_simulation(s: dict) -> str:
     return format_rows(rows)
 
 
+def _note_continued(s: dict) -> None:
+    """One line on stderr for each thing ``--on-limit continue`` went past: a trace miss, a pack out of charge."""
+    if s["trace_miss_s"] > 0:
+        click.echo(f"note: the vehicle could not follow the cycle for {s['trace_miss_s']:g} s (up to "
+                   f"{s['trace_miss_max_speed_deficit_m_per_s'] * 3.6:.3g} km/h below it): it drove at the speed its "
+                   f"limits allow, {s['distance_m'] / 1e3:.2f} of the cycle's {s['cycle_distance_m'] / 1e3:.2f} km "
+                   "(trace_miss_s)", err=True)
+    if s.get("battery_out_of_charge_at_s") is not None:
+        state = "empty (SOC below 0)" if s["soc_min_reached"] < 0.0 else "overfull (SOC above 1)"
+        click.echo(f"warning: the pack is {state} at t = {s['battery_out_of_charge_at_s']:g} s, after "
+                   f"{s['battery_out_of_charge_distance_m'] / 1e3:.2f} km (start SOC {s['soc_start']:.4g}); the run went on "
+                   "to the end of the cycle, so the energies are what the cycle needs, not what this pack can give "
+                   "(battery_out_of_charge_at_s)", err=True)
+
+
 @cli.command("simulate")
 @click.option("--vehicle", "vehicle_arg", required=True, help="Preset name (see `tractive vehicles`) or a vehicle TOML file.")
 @click.option("--cycle", "cycle_arg", required=True, help="Built-in cycle (see `tractive cycles`; 'wltc_class3b:low' for a phase) or a CSV file.")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Folder for summary.json, the time series, ledger.csv and figures.")
 @click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default="csv", show_default=True, help="Time-series file format.")
 @click.option("--on-limit", type=click.Choice(["error", "continue"]), default="error", show_default=True,
-              help="When the vehicle cannot follow the cycle: stop with an error, or continue at the achievable speed.")
+              help="When the vehicle cannot follow the cycle: stop with an error, or continue at the achievable speed "
+                   "(and past a pack out of charge), saying so on stderr and in the summary.")
 @click.option("--initial-soc", type=float, default=None, help="SOC at the start (default: the battery's).")
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
@@ -425,6 +441,7 @@ def simulate_cmd(vehicle_arg, cycle_arg, out, fmt, on_limit, initial_soc, force,
     _note_weather(vehicle, cycle)
     _notice_compile()
     result = simulate(vehicle, cycle, on_limit=on_limit, initial_soc=initial_soc)
+    _note_continued(result.summary)
     written = (result.save(out, overwrite=force, figures=not no_figures, fmt=fmt, inputs=[vehicle_arg, cycle_arg])
                if out else [])
     if html is not None:
