@@ -105,26 +105,70 @@ def test_altitude_change_at_standstill_is_ignored_and_reported(tmp_path):
     assert "ignored 3 m of altitude change (net +3 m)" in c.source
 
 
-def test_a_100_m_spike_is_refused_and_repair_removes_it(tmp_path):
+def test_a_100_m_spike_is_spread_to_a_small_bump_and_reported(tmp_path):
     frame, exact = trip(jitter_m=0.0)
     spiked = frame.copy()
     spiked.loc[50, "elevation_m"] += 100.0
     p = write_frame(tmp_path, spiked)
-    with pytest.raises(InvalidInputError) as err:
-        read_cycle_csv(p)
-    msg = str(err.value)
-    for fragment in ("elevation_m jumps by +100.6 m", "row 50 (line 51) and row 51 (line 52)", "--repair", str(p)):
-        assert fragment in msg
-    fixed = read_cycle_csv(p, repair=True)
-    assert "ignored 2 altitude jump(s)" in fixed.source and "largest +100.6 m" in fixed.source
-    assert np.abs(np.tan(fixed.grade_rad)).max() <= SLOPE * 1.000001  # no steep grade left
-    # the two intervals of the spike count as level: at most 2 x 15 m x the slope is lost
-    assert climb_m(fixed) == pytest.approx(exact[-1] - exact[0], abs=2 * 15 * SLOPE + 1e-9)
-    # a spike while standing is caught too
+    for c in (read_cycle_csv(p), read_cycle_csv(p, repair=True)):  # the same with or without repair
+        note = repair_note(c.source)
+        assert "spread 2 altitude jump(s)" in note and "over 1000 m of road" in note and str(p) in note
+        # the largest is the way up (100 m and the road's 0.6 m); the net is the road's climb over the
+        # spike's two intervals (2 x 15 m x the slope), kept
+        assert "largest +101 m between row 50 (line 51) and row 51 (line 52); net +1.2 m kept" in note
+        # the spike's triangle (100 m high over 2 x 15 m of road, 1500 m^2) averaged over 1000 m of
+        # road is a bump of at most 1.5 m on the road's profile; the road's own 1.2 m over those two
+        # intervals is spread with it (off by at most half of it)
+        v, g = c.speed_m_per_s, c.grade_rad
+        z = np.concatenate([[0.0], np.cumsum(np.sin(g[:-1]) * 0.5 * (v[1:] + v[:-1]))])
+        bump = z - (exact - exact[0])
+        road = 2 * 15 * math.sin(math.atan(SLOPE))
+        assert 1.0 < np.abs(bump).max() <= (1.5 + road / 2) * 1.001
+        assert np.abs(np.tan(g)).max() < SLOPE + 0.03  # no steep grade left
+        # the net climb is the road's exactly (the spike goes up and comes back)
+        assert climb_m(c, chain=False) == pytest.approx(exact[-1] - exact[0], abs=1e-9)
+    np.testing.assert_array_equal(read_cycle_csv(p).grade_rad, read_cycle_csv(p, repair=True).grade_rad)
+
+
+def test_a_tunnel_step_is_spread_over_1000_m_and_its_climb_kept(tmp_path):
+    # a logger that holds its altitude through a tunnel and finds it again 30 m higher at the far end
+    frame, exact = trip(jitter_m=0.0, slope=0.0)
+    moving = np.flatnonzero(frame.speed_m_per_s.to_numpy() == 15.0)
+    k = moving[moving.size // 2]
+    frame.loc[k + 1:, "elevation_m"] += 30.0
+    c = read_cycle_csv(write_frame(tmp_path, frame))
+    assert "spread 1 altitude jump(s)" in c.source and "net +30 m kept" in c.source
+    assert climb_m(c, chain=False) == pytest.approx(30.0, abs=1e-9)
+    # a ramp of 30 m over 1000 m of road centred on the jump: 3 % there, level beyond 500 m from it
+    dist = np.concatenate([[0.0], np.cumsum(0.5 * (c.speed_m_per_s[1:] + c.speed_m_per_s[:-1]))])
+    at = 0.5 * (dist[k] + dist[k + 1])
+    grade = np.tan(c.grade_rad[:-1])
+    mid = 0.5 * (dist[1:] + dist[:-1])
+    near = (np.abs(mid - at) < 500.0 - 75.0 - 15.0) & (np.diff(dist) > 0)
+    far = (np.abs(mid - at) > 500.0 + 75.0 + 15.0) & (np.diff(dist) > 0)
+    np.testing.assert_allclose(grade[near], 30.0 / 1000.0, rtol=1e-3)
+    np.testing.assert_allclose(grade[far], 0.0, atol=1e-12)
+    # through the command line, as a logged trip is predicted: it runs, and the note says what was done
+    assert main(["simulate", "--vehicle", "bmw_i3_60ah_2014", "--cycle", str(tmp_path / "trip.csv"), "--json",
+                 "--on-limit", "continue"]) == 0
+
+
+def test_an_altitude_jump_at_standstill_is_ignored_as_standstill(tmp_path, capsys):
+    # the logger's altitude jumps by 100 m while the car stands (a fix found again in a car park)
+    frame, exact = trip(jitter_m=0.0)
     standing = frame.copy()
-    standing.loc[2, "elevation_m"] += 100.0
-    with pytest.raises(InvalidInputError, match=r"jumps by \+100 m .* while the vehicle travels 0 m"):
-        read_cycle_csv(write_frame(tmp_path, standing, "standing.csv"))
+    standing.loc[2:, "elevation_m"] += 100.0
+    c = read_cycle_csv(write_frame(tmp_path, standing, "standing.csv"))
+    assert "ignored 100 m of altitude change (net +100 m) over 1 interval(s) at standstill" in c.source
+    assert "altitude jump" not in c.source
+    assert climb_m(c, chain=False) == pytest.approx(exact[-1] - exact[0], abs=1e-9)
+
+
+def test_an_altitude_beyond_a_float_is_refused(tmp_path):
+    text = "time_s,speed_m_per_s,elevation_m\n0,10,-1e308\n1,10,1e308\n2,10,0\n"
+    (tmp_path / "huge.csv").write_text(text)
+    with pytest.raises(InvalidInputError, match=r"elevation_m changes from -1e\+308 m at row 1 \(line 2\) .* beyond the range of a float"):
+        read_cycle_csv(tmp_path / "huge.csv")
 
 
 def test_grade_is_bounded_and_the_clipping_reported(tmp_path):

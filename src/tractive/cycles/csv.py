@@ -9,12 +9,15 @@ stands, comes in steps of the logger's resolution and now and then jumps. Differ
 sample gives grades steeper than any road. The reader therefore derives the grade in four steps,
 each one reported in the cycle's ``source`` (:func:`repair_note` gives the line the commands print):
 
-1. **Jumps.** An altitude change between two samples larger than :data:`ALTITUDE_JUMP_M` plus
-   :data:`MAX_ROAD_GRADE` times the distance travelled is no road: it is refused, naming the rows;
-   with ``repair=True`` that change is ignored (the altitude after it is shifted back by it, so a
-   spike that goes up and comes back is removed) and the note says how many and the largest.
+1. **Jumps.** An altitude change between two samples, while moving, larger than
+   :data:`ALTITUDE_JUMP_M` plus :data:`MAX_ROAD_GRADE` times the distance travelled is no road
+   (a tunnel, where the logger holds its altitude and finds it again at the far end, or a spike):
+   it is spread over :data:`ALTITUDE_JUMP_SPREAD_M` of road centred on it (the jumps' offset
+   averaged over that window, as in step 3), so the trip's net climb is kept exactly and a spike
+   that goes up and comes back leaves only a bump of its height times its length over the
+   window; the note says how many, the largest and their net. With or without ``repair``.
 2. **Standstill.** Altitude changes over intervals in which the vehicle stands (both speeds below
-   :data:`STANDSTILL_SPEED_M_PER_S`) are ignored: a standing car does not climb.
+   :data:`STANDSTILL_SPEED_M_PER_S`) are ignored, however large: a standing car does not climb.
 3. **Smoothing over distance.** The altitude, as a function of the distance travelled (piecewise
    linear between samples), is averaged over a window of ``grade_smoothing_m`` metres of road
    centred on each sample (default :data:`DEFAULT_GRADE_SMOOTHING_M`). Beyond the trip's ends the
@@ -83,6 +86,7 @@ __all__ = [
     "DEFAULT_GRADE_SMOOTHING_M",
     "MAX_ROAD_GRADE",
     "ALTITUDE_JUMP_M",
+    "ALTITUDE_JUMP_SPREAD_M",
     "STANDSTILL_SPEED_M_PER_S",
     "POSITION_DISTANCE_RTOL",
     "POSITION_DISTANCE_ATOL_M",
@@ -111,10 +115,14 @@ DEFAULT_GRADE_SMOOTHING_M = 150.0
 #: nothing driven exceeds 30 %; a steeper grade is an artefact and is clipped (and reported).
 MAX_ROAD_GRADE = 0.30
 #: An altitude change between two samples of more than this [m] plus MAX_ROAD_GRADE times the
-#: distance travelled is a jump (a spike or a step of the logger), not road: refused, or with
-#: repair ignored. The i3 trips change by at most 0.2 m per second; a GPS fix that changes
+#: distance travelled, while moving, is a jump (a spike or a step of the logger), not road: spread
+#: over ALTITUDE_JUMP_SPREAD_M of road and reported. The i3 trips change by at most 0.2 m per second; a GPS fix that changes
 #: satellites moves by a few metres.
 ALTITUDE_JUMP_M = 5.0
+#: Length of road [m] over which an altitude jump (above) is spread. A logger that loses its fix
+#: in a tunnel (0.3-3 km) holds the altitude and jumps at the far end; over 1000 m a step of 30 m
+#: is a grade of 3 %, and a one-sample spike of 100 m at 50 km/h leaves a bump of 1.4 m.
+ALTITUDE_JUMP_SPREAD_M = 1000.0
 #: Below this speed [m/s] at both ends of an interval the vehicle stands, and an altitude change
 #: over the interval is ignored (0.1 m/s is 0.36 km/h, below what speedometers show).
 STANDSTILL_SPEED_M_PER_S = 0.1
@@ -409,21 +417,19 @@ def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.nda
     dist = 0.5 * (speed[1:] + speed[:-1]) * np.diff(time)  # finite: DriveCycle checks the distance first
     notes: list[str] = []
     with np.errstate(over="ignore", invalid="ignore"):
-        rise = np.diff(elevation)  # an overflow (inf) is a jump below
-        jump = ~(np.abs(rise) <= ALTITUDE_JUMP_M + MAX_ROAD_GRADE * dist)
-    allowed = f"more than the {ALTITUDE_JUMP_M:g} m + {MAX_ROAD_GRADE:.0%} of the distance a logged road allows"
+        rise = np.diff(elevation)
+    if not np.isfinite(rise).all():
+        k = int(np.argmax(~np.isfinite(rise)))
+        raise InvalidInputError(f"{prefix}elevation_m changes from {elevation[k]:g} m at {where(idx[k])} to "
+                                f"{elevation[k + 1]:g} m at {where(idx[k + 1])}: beyond the range of a float, no altitude")
+    standing = (speed[:-1] < STANDSTILL_SPEED_M_PER_S) & (speed[1:] < STANDSTILL_SPEED_M_PER_S)
+    jump = ~standing & ~(np.abs(rise) <= ALTITUDE_JUMP_M + MAX_ROAD_GRADE * dist)
     if jump.any():
-        k = int(np.argmax(jump))
-        what = "steeper than vertical, " if not (np.abs(rise[k]) <= dist[k]) else ""
-        if not repair:
-            raise InvalidInputError(
-                f"{prefix}elevation_m jumps by {rise[k]:+g} m between {where(idx[k])} and {where(idx[k + 1])} while the "
-                f"vehicle travels {dist[k]:g} m ({what}{allowed}): an altitude spike or a step in the log; "
-                "--repair (repair=True) ignores such jumps and reports them, or give grade instead")
         big = int(np.argmax(np.where(jump, np.abs(rise), -1.0)))
-        notes.append(f"ignored {int(jump.sum())} altitude jump(s) of {allowed} (largest {rise[big]:+g} m between "
-                     f"{where(idx[big])} and {where(idx[big + 1])})")
-    standing = (speed[:-1] < STANDSTILL_SPEED_M_PER_S) & (speed[1:] < STANDSTILL_SPEED_M_PER_S) & ~jump
+        notes.append(f"spread {int(jump.sum())} altitude jump(s) of more than the {ALTITUDE_JUMP_M:g} m + "
+                     f"{MAX_ROAD_GRADE:.0%} of the distance a logged road allows over {ALTITUDE_JUMP_SPREAD_M:g} m of "
+                     f"road (largest {rise[big]:+.3g} m between {where(idx[big])} and {where(idx[big + 1])}; net "
+                     f"{rise[jump].sum():+.3g} m kept)")
     moved_z = np.where(standing, rise, 0.0)
     if np.abs(moved_z).sum() > 0:
         notes.append(f"ignored {np.abs(moved_z).sum():.3g} m of altitude change (net {moved_z.sum():+.3g} m) over "
@@ -434,6 +440,8 @@ def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.nda
     if not moving.any():
         return np.zeros(time.size), notes
     s = np.concatenate([[0.0], np.cumsum(dist)])
+    if jump.any():  # the jumps' offset, a step at each, spread over the road about it (net kept: see _profile_mean)
+        z = z + _profile_mean(s, np.concatenate([[0.0], np.cumsum(np.where(jump, rise, 0.0))]), ALTITUDE_JUMP_SPREAD_M)
     if smoothing_m > 0:
         z = _profile_mean(s, z, smoothing_m)
         notes.append(f"altitude averaged over {smoothing_m:g} m of road")
@@ -446,7 +454,7 @@ def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.nda
         k = int(np.argmax(steep))
         raise InvalidInputError(
             f"{prefix}elevation_m changes by {np.diff(z)[k]:+g} m between {where(idx[k])} and {where(idx[k + 1])} "
-            f"(after ignoring jumps and changes at standstill) while the vehicle travels only {dist[k]:g} m: steeper than vertical; "
+            f"(after spreading jumps and ignoring changes at standstill) while the vehicle travels only {dist[k]:g} m: steeper than vertical; "
             "smooth the elevation (grade_smoothing_m) or give grade instead")
     limit = MAX_ROAD_GRADE / math.sqrt(1.0 + MAX_ROAD_GRADE**2)  # sin of the steepest angle
     clipped = moving & (np.abs(ratio) > limit)
@@ -685,7 +693,7 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
       Without a speed column, positions (below) give the speed;
     - grade, optional, at most one of ``grade`` (rise over run, a fraction; converted with
       arctan), ``grade_rad`` (angle, rad) or ``elevation_m`` (a logged altitude, m: the grade is
-      derived robustly, see the module docstring: jumps refused, changes at standstill ignored,
+      derived robustly, see the module docstring: jumps spread, changes at standstill ignored,
       the altitude averaged over ``grade_smoothing_m`` metres of road, the grade bounded to
       :data:`MAX_ROAD_GRADE`; over intervals without movement the grade of the last movement is
       carried, or before any movement that of the first). Without one the road is level;
@@ -699,8 +707,8 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
     Blank lines are skipped. ``name`` defaults to the file name without its extension.
 
     ``repair=True`` cleans a logged trace first (rows without a time dropped, repeated times
-    merged, missing cells filled by linear interpolation over gaps up to ``max_gap_s``, altitude
-    jumps ignored; see ``docs/cycles.md``). A gap in time while moving, longer than ``max_gap_s``
+    merged, missing cells filled by linear interpolation over gaps up to ``max_gap_s``; see
+    ``docs/cycles.md``). A gap in time while moving, longer than ``max_gap_s``
     and ten times the median step, is refused with ``repair`` and in logged trips (files with
     ``elevation_m``, positions or ``ambient_temperature_c``); other cycles may have any spacing.
     What it changed, and what the grade from ``elevation_m`` and the position check did, is
@@ -717,7 +725,7 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
         an optional sign, point and exponent, such as ``12.5`` or ``1e-3``: ``1_000``, non-ASCII
         digits and ``infinity`` are refused); the time does not increase; a speed is negative;
         more than one grade column is given; the time span or the distance is too large to
-        compute with (it overflows); an altitude jump (a spike) without ``repair``; positions
+        compute with (it overflows); an altitude beyond the range of a float; positions
         out of range or disagreeing with the speed; an ambient temperature out of range.
     """
     p = Path(os.fspath(path))
@@ -935,7 +943,7 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
     repair, max_gap_s
         Clean a logged file first, as :func:`read_cycle_csv` does (rows without a time dropped,
         repeated times merged, gaps up to ``max_gap_s`` interpolated, for the voltage and current
-        too, altitude jumps ignored); what changed is appended to the run's ``source``.
+        too); what changed is appended to the run's ``source``.
     grade_smoothing_m
         Length of road [m] over which ``elevation_m`` is averaged (as for :func:`read_cycle_csv`).
 
