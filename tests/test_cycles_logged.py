@@ -437,3 +437,14 @@ def test_cli_measured_runs_take_the_options(tmp_path, capsys):
     assert "has an ambient_temperature_c column" in capsys.readouterr().err
     run = read_measured_csv(q)
     assert dataclasses.replace(run, ambient_temperature_c=None).ambient_temperature_c is None
+
+
+def test_a_semicolon_separated_trip_is_refused_naming_the_separator(tmp_path):
+    frame, _ = trip()
+    frame.to_csv(tmp_path / "semi.csv", index=False, sep=";")
+    with pytest.raises(InvalidInputError, match=r"has no time column 'time_s' \(columns found: time_s;speed_m_per_s;"
+                                                r"elevation_m\); the header is separated by ';': the reader expects commas$"):
+        read_cycle_csv(tmp_path / "semi.csv")
+    frame.to_csv(tmp_path / "tab.csv", index=False, sep="\t")
+    with pytest.raises(InvalidInputError, match=r"separated by '\\t'"):
+        read_cycle_csv(tmp_path / "tab.csv")

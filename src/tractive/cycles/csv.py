@@ -520,8 +520,10 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
     found = printable(", ".join(str(c) for c in frame.columns), 300)
 
     if TIME_COLUMN not in columns:
+        sep = next((c for c in ";\t|" if len(columns) == 1 and TIME_COLUMN in next(iter(columns)).split(c)), None)
+        hint = f"; the header is separated by {sep!r}: the reader expects commas" if sep else ""
         raise InvalidInputError(
-            f"{label} has no time column '{TIME_COLUMN}'{suggest(TIME_COLUMN, columns)} (columns found: {found})"
+            f"{label} has no time column '{TIME_COLUMN}'{suggest(TIME_COLUMN, columns)} (columns found: {found}){hint}"
         )
     positions = [c for c in (LATITUDE_COLUMN, LONGITUDE_COLUMN) if c in columns]
     if len(positions) == 1:
