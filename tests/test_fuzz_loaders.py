@@ -351,7 +351,7 @@ def write(tmp_path, data: bytes | str, name: str = "c.csv") -> Path:
         # overflowing arithmetic raised RuntimeWarning, or gave an infinite duration or distance
         ("time_s,speed_m_per_s\n0,1e308\n1,1e308\n", ["distance too large"]),
         ("time_s,speed_m_per_s\n-1e308,1\n1e308,1\n", ["time_s spans", "overflow"]),
-        ("time_s,speed_m_per_s,elevation_m\n0,1,1e308\n1,1,-1e308\n", ["steeper than vertical"]),
+        ("time_s,speed_m_per_s,elevation_m\n0,1,1e308\n1,1,-1e308\n", ["elevation_m changes from 1e+308 m", "beyond the range of a float"]),
         ("time_s,speed_m_per_s,speed_kmh\n0,1e308,1e308\n1,-1e308,1\n", ["disagree"]),
         # a grade of 1e17 (arctan rounds to pi/2) was refused without naming the file
         ("time_s,speed_kmh,grade\n0,0,1e17\n1,1,0\n", ["c.csv", "grade_rad must be between"]),
