@@ -398,13 +398,29 @@ def _format_simulation(s: dict) -> str:
     return format_rows(rows)
 
 
+def _note_continued(s: dict) -> None:
+    """One line on stderr for each thing ``--on-limit continue`` went past: a trace miss, a pack out of charge."""
+    if s["trace_miss_s"] > 0:
+        click.echo(f"note: the vehicle could not follow the cycle for {s['trace_miss_s']:g} s (up to "
+                   f"{s['trace_miss_max_speed_deficit_m_per_s'] * 3.6:.3g} km/h below it): it drove at the speed its "
+                   f"limits allow, {s['distance_m'] / 1e3:.2f} of the cycle's {s['cycle_distance_m'] / 1e3:.2f} km "
+                   "(trace_miss_s)", err=True)
+    if s.get("battery_out_of_charge_at_s") is not None:
+        state = "empty (SOC below 0)" if s["soc_min_reached"] < 0.0 else "overfull (SOC above 1)"
+        click.echo(f"warning: the pack is {state} at t = {s['battery_out_of_charge_at_s']:g} s, after "
+                   f"{s['battery_out_of_charge_distance_m'] / 1e3:.2f} km (start SOC {s['soc_start']:.4g}); the run went on "
+                   "to the end of the cycle, so the energies are what the cycle needs, not what this pack can give "
+                   "(battery_out_of_charge_at_s)", err=True)
+
+
 @cli.command("simulate")
 @click.option("--vehicle", "vehicle_arg", required=True, help="Preset name (see `tractive vehicles`) or a vehicle TOML file.")
 @click.option("--cycle", "cycle_arg", required=True, help="Built-in cycle (see `tractive cycles`; 'wltc_class3b:low' for a phase) or a CSV file.")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Folder for summary.json, the time series, ledger.csv and figures.")
 @click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default="csv", show_default=True, help="Time-series file format.")
 @click.option("--on-limit", type=click.Choice(["error", "continue"]), default="error", show_default=True,
-              help="When the vehicle cannot follow the cycle: stop with an error, or continue at the achievable speed.")
+              help="When the vehicle cannot follow the cycle: stop with an error, or continue at the achievable speed "
+                   "(and past a pack out of charge), saying so on stderr and in the summary.")
 @click.option("--initial-soc", type=float, default=None, help="SOC at the start (default: the battery's).")
 @click.option("--force", is_flag=True, help="Replace files already in the output folder.")
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
@@ -425,6 +441,7 @@ def simulate_cmd(vehicle_arg, cycle_arg, out, fmt, on_limit, initial_soc, force,
     _note_weather(vehicle, cycle)
     _notice_compile()
     result = simulate(vehicle, cycle, on_limit=on_limit, initial_soc=initial_soc)
+    _note_continued(result.summary)
     written = (result.save(out, overwrite=force, figures=not no_figures, fmt=fmt, inputs=[vehicle_arg, cycle_arg])
                if out else [])
     if html is not None:
@@ -737,9 +754,22 @@ def vehicle_export_cmd(name, settings, out, force):
     click.echo(f"wrote {out}", err=True)
 
 
+def _measured_args(measured, more, required: bool = True) -> list:
+    """The runs of ``--measured`` and the file arguments after it (``--measured trip*.csv`` gives the
+    shell's list of files: the first to the option, the rest as arguments)."""
+    if more and not measured:
+        raise InvalidInputError(f"{more[0]} is not an option's value: give the measured runs with --measured "
+                                "FILE.csv [FILE.csv ...]")
+    if required and not measured:
+        raise InvalidInputError("give at least one measured run (--measured FILE.csv)")
+    return [*measured, *more]
+
+
 @cli.command("calibrate")
-@click.option("--measured", "measured", multiple=True, required=True, type=click.Path(dir_okay=False),
-              help="Measured run CSV (time_s, speed_m_per_s or speed_kmh, battery_voltage_v, battery_current_a); repeat for more runs.")
+@click.option("--measured", "measured", multiple=True, type=click.Path(dir_okay=False),
+              help="Measured run CSV (time_s, speed_m_per_s or speed_kmh, battery_voltage_v, battery_current_a); repeat "
+                   "for more runs, or list them after it (--measured trip*.csv).")
+@click.argument("more_measured", nargs=-1, metavar="[RUN.csv]...", type=click.Path(dir_okay=False))
 @click.option("--base", required=True, help="Vehicle to start from: preset name or TOML file.")
 @click.option("--out", required=True, type=click.Path(dir_okay=False), help="Vehicle TOML file to write.")
 @click.option("--current-sign", type=click.Choice(["discharge-positive", "discharge-negative"]), default="discharge-positive",
@@ -759,14 +789,18 @@ def vehicle_export_cmd(name, settings, out, force):
 @click.option("--thermal/--no-thermal", "thermal", default=None,
               help="Give the base the thermal tables it lacks ([cabin], [hvac], [pack_thermal], [warm_up] with their "
                    "defaults); default: when the runs' ambient temperatures span 5 K or more.")
-def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force, as_json, repair, grade_smoothing_m,
-                  ambient_c, hvac_first, thermal):
-    """Fit road load, mass, regeneration and auxiliary load (and thermal parameters) to measured runs; write a vehicle file."""
+def calibrate_cmd(measured, more_measured, base, out, current_sign, parameters, window_s, force, as_json, repair,
+                  grade_smoothing_m, ambient_c, hvac_first, thermal):
+    """Fit road load, mass, regeneration and auxiliary load (and thermal parameters) to measured runs; write a vehicle file.
+
+    The runs are the --measured files and any RUN.csv after them (as a shell pattern gives them).
+    """
     from tractive.cli.studies import calibrate_cli
 
+    measured = _measured_args(measured, more_measured)
     keys = [p.strip() for p in parameters.split(",") if p.strip()] if parameters else None
     _notice_compile()
-    calibrate_cli(list(measured), base, out, current_sign, force, as_json, parameters=keys, window_s=window_s,
+    calibrate_cli(measured, base, out, current_sign, force, as_json, parameters=keys, window_s=window_s,
                   repair=repair, grade_smoothing_m=grade_smoothing_m, ambient_temperature_c=ambient_c,
                   hvac_first=hvac_first, thermal=thermal)
 
@@ -777,7 +811,9 @@ def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force
                    "measured_validation.csv/.json/.png.")
 @click.option("--vehicle", default=None, help="With --measured: the vehicle to check (preset name or TOML file).")
 @click.option("--measured", "measured", multiple=True, type=click.Path(dir_okay=False),
-              help="Measured run CSV (as for calibrate) to predict with --vehicle; repeat for more runs.")
+              help="Measured run CSV (as for calibrate) to predict with --vehicle; repeat for more runs, or list them "
+                   "after it (--measured trip*.csv).")
+@click.argument("more_measured", nargs=-1, metavar="[RUN.csv]...", type=click.Path(dir_okay=False))
 @click.option("--current-sign", type=click.Choice(["discharge-positive", "discharge-negative"]), default="discharge-positive",
               show_default=True, help="With --measured: sign convention of battery_current_a in the files.")
 @click.option("--window", "window_s", type=float, default=10.0, show_default=True,
@@ -791,11 +827,12 @@ def calibrate_cmd(measured, base, out, current_sign, parameters, window_s, force
 @click.option("--set", "settings", multiple=True, metavar="SECTION.KEY=VALUE", help="With --measured: " + _SET_HELP)
 @click.option("--html", "html", type=click.Path(dir_okay=False), default=None,
               help="With --measured: " + _HTML_HELP)
-def validate_cmd(out, vehicle, measured, current_sign, window_s, force, as_json, repair, grade_smoothing_m, ambient_c,
-                 settings, html):
+def validate_cmd(out, vehicle, measured, more_measured, current_sign, window_s, force, as_json, repair, grade_smoothing_m,
+                 ambient_c, settings, html):
     """Run the presets that have reference figures (EPA 2022 test car list, shipped with the package)
     against them, or, with --vehicle and --measured, predict measured runs with one vehicle and
     report the errors."""
+    measured = _measured_args(measured, more_measured, required=False)
     if measured or vehicle is not None:
         from tractive.cli.studies import validate_measured_cli
 
