@@ -700,6 +700,8 @@ def neutral(kind: str, fmt: str) -> bool:
 # Independent strict readings (oracles) and invariants
 # ================================================================================================
 
+#: cells the reader takes as blank (tractive.cycles.csv.MISSING_CELLS, written out: the checker is independent)
+MISSING_CELLS = ("", "nan", "na", "n/a", "null", "none")
 PLAIN_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
 
 
@@ -826,7 +828,11 @@ def check_cycle(cycle: Any, data: bytes) -> None:
     for name in ("grade", "grade_rad", "elevation_m"):
         cells = _column(header, body, name)
         if cells is not None:
-            _expect(all(PLAIN_NUMBER.fullmatch(c) for c in cells), f"{name}: a cell is not a plain number")
+            # a blank altitude cell is filled from its neighbours and reported (the reader's documented rule for
+            # the slowly varying channels beside the trace); in grade columns it is refused
+            blank_ok = name == "elevation_m"
+            _expect(all(PLAIN_NUMBER.fullmatch(c) or (blank_ok and c.strip().lower() in MISSING_CELLS) for c in cells),
+                    f"{name}: a cell is not a plain number")
             if name == "grade_rad":
                 _check_numbers_match(cells, g, 1.0, name)
             if name == "grade":
