@@ -453,8 +453,8 @@ RULES = {
     "R-regen": "regen.max_fraction, regen.fade_speed_m_per_s, regen.max_deceleration_m_per_s2: the braking of "
                "REGEN_DEFAULT (see the README: chosen on the development half of the validation from measured or "
                "published braking)",
-    "R-aux": "auxiliary.power_w: AUX_DEFAULT (see the README: from the dynamometer runs' standstill power or a "
-             "published value, chosen on the development half)",
+    "R-aux": "auxiliary.power_w: AUX_DEFAULT (see the README: from the dynamometer runs' or the road trips' "
+             "standstill power or a published value, chosen on the development half)",
 }
 
 #: Braking defaults (candidates documented in the README; the choice is made on the development half only).
@@ -464,8 +464,32 @@ REGEN_CANDIDATES = {
                               "max_deceleration_m_per_s2": 0.3 * 9.80665},
 }
 REGEN_DEFAULT = "measured_car"
-AUX_CANDIDATES = {"measured_car_standstill": 0.0, "fastsim_rows": 250.0}
-AUX_DEFAULT = "fastsim_rows"
+#: The BMW i3's 12 V and control load, measured on its summer road trips (real_driving/, the development data):
+#: the median, over every second at standstill (below 0.5 km/h, and for two seconds either side) of the
+#: summer trips (tripa*), of the battery power less the logged heater and A/C power; ``trips_standstill_w``
+#: computes it from the trips and ``build`` checks it against this value.
+I3_TRIPS_STANDSTILL_W = 353.0
+I3_TRIPS_STANDSTILL_SECONDS = 667
+AUX_CANDIDATES = {"measured_car_standstill": 0.0, "fastsim_rows": 250.0, "i3_trips_standstill": I3_TRIPS_STANDSTILL_W}
+AUX_DEFAULT = "i3_trips_standstill"
+REAL_DRIVING_DIR = "real_driving"
+
+
+def trips_standstill_w(folder: Path) -> tuple[float, int]:
+    """Median battery power less heater and A/C power [W] at standstill over the summer trips in ``folder``,
+    and the number of seconds it is taken over."""
+    values = []
+    for path in sorted(folder.glob("bmw_i3_tripa*.csv")):
+        with path.open(newline="", encoding="utf-8") as fh:
+            rows = list(csv.DictReader(fh))
+        still = [float(r["speed_kmh"]) < 0.5 for r in rows]
+        for i in range(2, len(rows) - 2):
+            if all(still[i - 2:i + 3]):
+                r = rows[i]
+                values.append(float(r["battery_power_w"]) - float(r["heating_power_w"]) - float(r["aircon_power_w"]))
+    if not values:
+        raise SystemExit(f"{folder}: no summer trip with standstill seconds")
+    return _median(values), len(values)
 
 BASE_SPEED_RAD_S = 150e3 / 312.0
 EPA_MAX_SPEED_RAD_S = 15000.0 * RAD_PER_S_PER_RPM
@@ -1284,7 +1308,9 @@ def epa_readme_section(presets: list[Preset], epa: list[dict]) -> list[str]:
         "",
         "Auxiliary-load candidates: " + ", ".join(f"`{k}` {v:g} W" for k, v in AUX_CANDIDATES.items())
         + " (`measured_car_standstill`: the dynamometer runs' mean standstill power, -10.5 W over 213 s, taken as 0; "
-        f"`fastsim_rows`: the value of the FASTSim rows). Chosen: `{AUX_DEFAULT}`.",
+        "`fastsim_rows`: the value of the FASTSim rows; `i3_trips_standstill`: the BMW i3's road trips in summer, the "
+        f"median over {I3_TRIPS_STANDSTILL_SECONDS} seconds at standstill of the battery power less the logged heater and A/C power, the car's "
+        f"12 V and control load with the climate control's own loads taken out). Chosen: `{AUX_DEFAULT}`.",
         "",
         "How the choice was made: `scripts/choose_preset_defaults.py` simulates the development half of the",
         "validation split (`tractive.studies.epa.split_of`; the held-out half is not simulated) for every",
@@ -1418,6 +1444,10 @@ def build(shared: Path) -> tuple[dict[str, bytes], list[Preset]]:
     cell = read_cell_table(shared / CELL_CSV)
     rows = read_fastsim(shared / FASTSIM_CSV)
     epa = read_epa(shared / EPA_CSV)
+    standstill, seconds = trips_standstill_w(shared / REAL_DRIVING_DIR)
+    if (round(standstill), seconds) != (I3_TRIPS_STANDSTILL_W, I3_TRIPS_STANDSTILL_SECONDS):
+        raise SystemExit(f"the summer trips' standstill power is {standstill:.1f} W over {seconds} s, not "
+                         "I3_TRIPS_STANDSTILL_W over I3_TRIPS_STANDSTILL_SECONDS")
     by_vehicle = {r["vehicle"]: r for r in rows}
     taken = {spec["values"]["fastsim_row"] for spec in EPA_PRESETS if "fastsim_row" in spec["values"]}
     presets = [fastsim_preset(r, cell) for r in rows if r["vehicle"] not in taken]

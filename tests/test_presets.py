@@ -485,7 +485,7 @@ def test_epa_preset_batteries_and_braking():
         assert 0.0 <= bat.soc_min < bat.soc_max <= 1.0
         assert bat.usable_energy_j / 3.6e6 > 20.0
         assert (v.regen.max_fraction, v.regen.fade_speed_m_per_s, v.regen.max_deceleration_m_per_s2) == (1.0, 4.3, 0.9)
-        assert v.auxiliary.power_w == 250.0
+        assert v.auxiliary.power_w == 353.0  # R-aux: the i3 summer trips' standstill power
         assert set(v.transmission.efficiencies) == {0.98}
     kona = load_vehicle("hyundai_kona_electric_2022")
     assert kona.motor.max_power_w == 150e3 and kona.transmission.gear_ratio == 7.981
