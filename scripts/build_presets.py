@@ -462,6 +462,9 @@ REGEN_CANDIDATES = {
     "measured_car": {"max_fraction": 1.0, "fade_speed_m_per_s": 4.3, "max_deceleration_m_per_s2": 0.9},
     "audi_e_tron_published": {"max_fraction": 1.0, "fade_speed_m_per_s": 10.0 / 3.6,
                               "max_deceleration_m_per_s2": 0.3 * 9.80665},
+    # the BMW i3's braking fitted on its eight road trips (`tractive calibrate --measured real_driving/*.csv
+    # --base bmw_i3_60ah_2014`, every default: share 0.970, blending 1.52 m/s^2, fade 3.96 m/s)
+    "i3_trips_fitted": {"max_fraction": 0.97, "fade_speed_m_per_s": 3.96, "max_deceleration_m_per_s2": 1.52},
 }
 REGEN_DEFAULT = "measured_car"
 #: The BMW i3's 12 V and control load, measured on its summer road trips (real_driving/, the development data):
@@ -1292,7 +1295,8 @@ def epa_readme_section(presets: list[Preset], epa: list[dict]) -> list[str]:
             f"`{k}`: share {v['max_fraction']:g}, fade {v['fade_speed_m_per_s']:.3g} m/s, blending "
             f"{v['max_deceleration_m_per_s2']:.3g} m/s^2" for k, v in REGEN_CANDIDATES.items())
         + " (`measured_car`: the dynamometer car calibrated in docs/calibration.md; `audi_e_tron_published`: "
-        f"{SOURCES['etron_braking']}). Chosen: `{REGEN_DEFAULT}`.",
+        f"{SOURCES['etron_braking']}; `i3_trips_fitted`: the BMW i3 calibrated on its eight road trips, "
+        f"docs/real-roads.md). Chosen: `{REGEN_DEFAULT}`.",
         "",
         "Inverter candidates (`R-inverter`): " + "; ".join(
             f"`{k}`: " + ("map of motor and inverter, converter efficiency 1" if v is None else
