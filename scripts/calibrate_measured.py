@@ -19,6 +19,9 @@ folder's README for origin and licence). Then it
 2. calibrates on UDDS + HWFET + 65 km/h and predicts the 110 km/h run;
 3. does every leave-one-out combination: calibrate on three runs, predict the fourth;
 
+a parameter the runs of a fit cannot determine (the fade speed without UDDS, the only run that
+brakes to a stop often) is held at the base vehicle's value and the output says so;
+
 and prints the energy error of each prediction (simulated minus measured battery terminal energy,
 in % of the measured one), their mean absolute value and the worst. ``docs/calibration.md`` quotes
 the output.
@@ -33,9 +36,9 @@ from pathlib import Path
 import numpy as np
 
 from tractive.cycles import read_measured_csv
-from tractive.studies.calibrate import DEFAULT_PARAMETERS, DEFAULT_WINDOW_S, calibrate, evaluate_run, format_report, sample_power_w, standstill_power_w
+from tractive.studies.calibrate import DEFAULT_PARAMETERS, DEFAULT_WINDOW_S, PARAMETERS, calibrate, evaluate_run, format_report, sample_power_w, standstill_power_w
 from tractive.cycles import load_cycle
-from tractive.errors import TractiveError
+from tractive.errors import InvalidInputError, TractiveError
 from tractive.vehicle.presets import load_vehicle
 from tractive.chain.simulate import simulate
 
@@ -97,6 +100,37 @@ def braking_ratio(vehicle, run) -> tuple[int, float, float]:
     return events, w_sum / KWH, (b_sum / w_sum if w_sum < 0 else float("nan"))
 
 
+def error_by_phase(vehicle, run, *, cruise_m_per_s2: float = 0.1, band_m_per_s=(20.0, 25.0)):
+    """Where the energy error of a run sits: simulated minus measured battery energy per phase.
+
+    Per step between samples, the measured and simulated battery energy (both trapezoidal over the
+    values at the samples, as the fit integrates them), grouped by the step's speed change:
+    cruising (below ``cruise_m_per_s2`` per second either way, moving), accelerating, braking, and
+    standstill. Returns the errors of the phases in % of the run's measured energy, and the mean
+    measured and simulated battery power [W] of the cruising steps whose mean speed is in
+    ``band_m_per_s`` (with their number).
+    """
+    ts = simulate(vehicle, run.cycle).timeseries
+    h = np.diff(run.time_s)
+    sim = sample_power_w(ts["battery_power_w"].to_numpy()[1:], h)
+    meas = run.battery_power_w
+    e_sim = 0.5 * (sim[1:] + sim[:-1]) * h
+    e_meas = 0.5 * (meas[1:] + meas[:-1]) * h
+    v = run.speed_m_per_s
+    vm = 0.5 * (v[1:] + v[:-1])
+    dv = np.diff(v) / h
+    moving = vm > 0.05
+    phases = {"cruising": moving & (np.abs(dv) < cruise_m_per_s2), "accelerating": moving & (dv >= cruise_m_per_s2),
+              "braking": moving & (dv <= -cruise_m_per_s2), "standstill": ~moving}
+    total = e_meas.sum()
+    errors = {k: 100.0 * (e_sim[m].sum() - e_meas[m].sum()) / total for k, m in phases.items()}
+    band = phases["cruising"] & (vm >= band_m_per_s[0]) & (vm < band_m_per_s[1])
+    n = int(band.sum())
+    p_meas = float(e_meas[band].sum() / h[band].sum()) if n else float("nan")
+    p_sim = float(e_sim[band].sum() / h[band].sum()) if n else float("nan")
+    return errors, p_meas, p_sim, n
+
+
 def braking_force_table(vehicle, run, *, band_n: float = 300.0, min_speed_m_per_s: float = 5.0):
     """Median battery regenerative force (-P/v) against the braking force the wheels need.
 
@@ -122,6 +156,47 @@ def braking_force_table(vehicle, run, *, band_n: float = 300.0, min_speed_m_per_
     return rows
 
 
+UNDETERMINED = "the measured runs cannot determine "
+
+
+def parameter_keys(names) -> list[str]:
+    """Full vehicle keys of the parameter names or aliases ``names``, unknown names left as given."""
+    aliases = {p.alias: k for k, p in PARAMETERS.items()}
+    return [aliases.get(n.strip().lower(), n.strip()) for n in names]
+
+
+def calibrate_holding(runs, base, params, window_s: float, names):
+    """Calibrate; a parameter the runs cannot determine is held at the base's value, and said so.
+
+    ``calibrate`` refuses a parameter that has no effect on the battery energy of the runs (at the
+    base values or at the fitted ones), naming it: a fold of the leave-one-out without UDDS, for
+    example, has no braking to a stop and so cannot determine the fade speed. That parameter is
+    taken out of the fitted ones (so held at the base vehicle's value) and the fit repeated; the
+    report's notes say so, as ``tractive calibrate`` reports the thermal parameters it holds. Any
+    other refusal, or one that would leave nothing to fit, is raised.
+    """
+    keys = parameter_keys(params)
+    held: list[str] = []
+    while True:
+        try:
+            cal = calibrate(runs, base, parameters=keys, window_s=window_s)
+            break
+        except InvalidInputError as exc:
+            text = str(exc)
+            if not text.startswith(UNDETERMINED):
+                raise
+            dead = text[len(UNDETERMINED):].split(" (", 1)[0].split(", ")
+            if not set(dead) <= set(keys) or set(dead) == set(keys):
+                raise
+            keys = [k for k in keys if k not in dead]
+            held += dead
+    if held:
+        note = f"held at the base's values (the runs do not determine them): {', '.join(held)}"
+        cal.report["notes"].append(note)
+        print(f"  ({' + '.join(names)}: {note})")
+    return cal
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="folder of the measured runs")
@@ -135,6 +210,10 @@ def main(argv=None) -> int:
     parser.add_argument("--loss-model-motor", action="store_true",
                         help="replace the base's motor by a loss_model motor with the same limits (copper loss "
                              "0.05 W/(N m)^2 to start, no iron, windage or constant loss) and fit its copper loss too")
+    parser.add_argument("--no-blending", action="store_true",
+                        help="take the blending deceleration out of the base (the motor takes the regeneration "
+                             "share of any braking; the presets set 0.9 m/s^2): with --parameters a,c,mass,regen,aux "
+                             "the share-only regeneration model")
     parser.add_argument("--other-cycles", action="store_true",
                         help="also print the consumption of the car calibrated on all four runs on other built-in cycles")
     args = parser.parse_args(argv)
@@ -143,6 +222,8 @@ def main(argv=None) -> int:
         runs = {name: read_measured_csv(args.data / file, name=name) for name, file in RUNS.items()}
         base = load_vehicle(args.base)
         params = [p for p in args.parameters.split(",") if p.strip()]
+        if args.no_blending:
+            base = base.replace(**{"regen.max_deceleration_m_per_s2": None})
         if args.loss_model_motor:
             m = base.motor
             base = base.replace(motor={"type": "loss_model", "max_power_w": m.max_power_w,
@@ -161,7 +242,7 @@ def main(argv=None) -> int:
                     start = base.replace(**{"auxiliary.power_w": max(aux, 0.0)})
                 print(f"  (auxiliary load held at {start.auxiliary.power_w:.1f} W: standstill power {aux:.1f} W "
                       f"over {seconds:.0f} s of {' + '.join(names)})")
-            return calibrate(chosen, start, parameters=params, window_s=args.window)
+            return calibrate_holding(chosen, start, params, args.window, names)
 
         print(f"base vehicle: {base.name} ({args.base}); window {args.window:g} s")
         print("\n== calibrated on all four runs")
@@ -183,6 +264,14 @@ def main(argv=None) -> int:
         for name in ("udds", "hwfet"):
             print(f"  {name}:  " + "; ".join(f"{lo:.0f}-{hi:.0f} N: {f:.0f} N ({r:.2f}, n={n})"
                                           for lo, hi, n, f, r in braking_force_table(everything.vehicle, runs[name])))
+
+        print("\n  energy error of the fitted vehicle by phase, in % of the run's measured energy (cruising: speed "
+              "change below 0.1 m/s per second),")
+        print("  and the mean battery power of cruising at 20-25 m/s, measured against fitted:")
+        for name, run in runs.items():
+            errs, p_meas, p_sim, n = error_by_phase(everything.vehicle, run)
+            cruise = f"{p_meas / 1e3:.1f} kW against {p_sim / 1e3:.1f} kW (n={n})" if n else "-"
+            print(f"  {name:<14} " + " ".join(f"{k} {e:+.2f}" for k, e in errs.items()) + f";  20-25 m/s cruising {cruise}")
 
         print("\n== predictions of runs left out of the calibration (energy error: simulated - measured)")
         print(f"  {'calibrated on':<36} {'predicted run':<14} {'measured kWh':>12} {'predicted kWh':>13} {'error %':>8}"
