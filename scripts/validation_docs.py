@@ -24,6 +24,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--force", action="store_true", help="replace the figure")
     args = parser.parse_args(argv)
+    out = REPO / "docs" / "figures" / "validation" / "validation.png"
+    if out.exists() and not args.force:
+        parser.error(f"{out} exists: --force replaces it")
     frame = run_validation()
     stats = error_statistics(frame)
     print("| half | cycle | points | bias | mean \\|error\\| | worst \\|error\\| (at) |")
@@ -44,7 +47,6 @@ def main(argv=None) -> int:
         print(f"| `{r.preset}` | {r.split} | {r.cycle.upper()} | {r.predicted_dc_wh_per_km:.1f} | "
               f"{r.predicted_ac_wh_per_km:.1f} | {r.reference_ac_wh_per_km:.1f} ({r.reference_n}) | "
               f"{r.error_pct:+.1f} %{flag} | {r.error_epa_road_load_pct:+.1f} % |")
-    out = REPO / "docs" / "figures" / "validation" / "validation.png"
     validation_figure_png(frame, stats, out, overwrite=args.force, charger_efficiency=CHARGER_EFFICIENCY)
     print(f"\nwrote {out}", file=sys.stderr)
     return 0
