@@ -189,6 +189,21 @@ def test_simulate_bad_vehicle_file(tmp_path, capsys):
     assert "is not valid TOML" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace("[regen]", "[regn]"), "unknown key 'regn' in the file (did you mean 'regen'?)"),
+    (lambda t: t.split("\n", 1)[1], 'the file needs a name = "..."'),
+    (lambda t: t.replace("[auxiliary]\npower_w = 250.0\n", ""), "the file has no [auxiliary] table"),
+])
+def test_a_bad_vehicle_file_is_named_once(tmp_path, capsys, edit, message):
+    from tractive.vehicle.presets import load_vehicle
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text(edit(load_vehicle("chevrolet_bolt_2017").to_toml()))
+    assert main(["simulate", "--vehicle", str(bad), "--cycle", "udds"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count(str(bad)) == 1 and err.count("\n") == 1, err
+
+
 def test_range_json(capsys, tmp_path):
     assert main(["range", "--vehicle", "nissan_leaf_24kwh_2016", "--cycle", "udds", "--json", "--out", str(tmp_path)]) == 0
     s = json.loads(capsys.readouterr().out)

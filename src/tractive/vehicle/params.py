@@ -1150,7 +1150,8 @@ def read_vehicle_toml(path_or_text, *, is_text: bool = False) -> Vehicle:
     except RecursionError:  # arrays or inline tables nested a few hundred deep
         raise InvalidInputError(f"{label} is not valid TOML: arrays or inline tables are nested too deeply") from None
     try:
-        return vehicle_from_dict(data, where=label)
+        # the label prefixes the message once, below
+        return vehicle_from_dict(data, where="the text" if is_text else "the file")
     except InvalidInputError as exc:
         raise InvalidInputError(f"{label}: {exc}") from None
 
