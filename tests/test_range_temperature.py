@@ -90,6 +90,12 @@ def test_command_refuses_bad_temperatures(capsys, spec):
     assert "--temperatures" in err and err.count("\n") == 1
 
 
+def test_command_says_how_many_temperatures_a_range_gives(capsys):
+    assert main(["range-temperature", "--vehicle", "chevrolet_bolt_2017", "--temperatures=0:40:0.01"]) == 2
+    err = capsys.readouterr().err
+    assert "--temperatures 0:40:0.01 gives 4001 temperatures; allowed: at most 1000" in err and err.count("\n") == 1
+
+
 def test_range_at_an_ambient_temperature_on_the_command_line(capsys):
     assert main(["range", "--vehicle", "nissan_leaf_2013_measured_cells", "--cycle", "udds", "--json"]) == 0
     warm = json.loads(capsys.readouterr().out)["range_km"]

@@ -559,6 +559,8 @@ def _temperature_list(text: str) -> list[float]:
                 raise InvalidInputError(f"--temperatures {text} gives {n} temperatures; allowed: at most 1000")
             return [lo + i * step for i in range(n)]
         return [float(x) for x in text.split(",") if x.strip()]
+    except InvalidInputError:  # a ValueError too, but its own message
+        raise
     except ValueError:
         raise InvalidInputError(f"--temperatures {text!r} is not FROM:TO:STEP (STEP > 0, TO >= FROM) or a list of "
                                 "numbers such as -7,22,35") from None
