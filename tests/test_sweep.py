@@ -629,3 +629,20 @@ def test_tls_scheduler_gets_the_security_options(tmp_path, monkeypatch, capsys):
     with pytest.raises(InvalidInputError, match="unknown security option 'tls_ca'"):
         run_sweep(read_sweep_spec(spec), tmp_path / "o2", scheduler="tls://h:1", security={"tls_ca": "x"},
                   progress=False)
+
+
+def test_sweep_design_out_refuses_an_existing_file_without_force(tmp_path, capsys):
+    from tractive.cli.main import main
+
+    spec = write(tmp_path, GRID)
+    out = tmp_path / "design.csv"
+    out.write_text("mine\n")
+    assert main(["sweep-design", str(spec), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "exists; pass --force" in err and err.count("\n") == 1
+    assert out.read_text() == "mine\n"
+    assert main(["sweep-design", str(spec), "--out", str(out), "--force"]) == 0
+    design = pd.read_csv(out, index_col="variant")
+    assert len(design) == read_sweep_spec(spec).n_variants
+    assert main(["sweep-design", str(spec), "--out", str(spec), "--force"]) == 2  # the spec is not an output
+    assert "is one of the run's inputs" in capsys.readouterr().err and spec.read_text() == GRID

@@ -942,17 +942,23 @@ def report_cmd(folders, out, force):
 @cli.command("sweep-design")
 @click.argument("spec_path", metavar="SPEC", type=click.Path(dir_okay=False))
 @click.option("--out", type=click.Path(dir_okay=False), default=None, help="CSV file of the design (default: stdout).")
-def sweep_design_cmd(spec_path, out):
+@click.option("--force", is_flag=True, help="Replace --out if it exists.")
+def sweep_design_cmd(spec_path, out, force):
     """Check SPEC and print its design: one row per variant, one column per parameter."""
     from tractive.studies.sweep.run import read_sweep_spec
 
+    if out is not None:
+        from tractive._files import check_not_inputs, check_replaceable
+
+        check_replaceable(out, overwrite=force)  # before the design is made
+        check_not_inputs([out], [spec_path])
     design = read_sweep_spec(spec_path).design()
     if out is None:
         click.echo(design.to_csv(index_label="variant", float_format="%.10g"), nl=False)
     else:
         from tractive._files import atomic_write
 
-        atomic_write(out, lambda fh: design.to_csv(fh, index_label="variant", float_format="%.10g"))
+        atomic_write(out, lambda fh: design.to_csv(fh, index_label="variant", float_format="%.10g"), overwrite=force)
 
 
 def main(argv=None) -> int:
