@@ -445,6 +445,51 @@ def test_html_on_the_commands_and_tractive_report(tmp_path, capsys):
     assert "holds no saved result" in capsys.readouterr().err
 
 
+def _refused(argv, capsys, fragment):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and err.count("\n") == 1, err
+
+
+def test_html_is_checked_before_the_run_and_never_replaces_a_result_or_an_input(tmp_path, capsys):
+    cycle = tmp_path / "trip.csv"
+    cycle.write_text("time_s,speed_m_per_s\n0,0\n1,1\n2,2\n3,1\n4,0\n")
+    mine = tmp_path / "mine.html"
+    mine.write_text("mine")
+    run = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", str(cycle), "--no-figures"]
+    # an existing --html without --force: refused before anything is written into --out
+    _refused(run + ["--out", str(tmp_path / "new"), "--html", str(mine)], capsys, "exists; pass --force")
+    assert not (tmp_path / "new").exists() and mine.read_text() == "mine"
+    _refused(["range", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--out", str(tmp_path / "r"),
+              "--html", str(mine)], capsys, "exists; pass --force")
+    assert not (tmp_path / "r").exists()
+    # a file of the result, or an input, even with --force
+    assert main(run + ["--out", str(tmp_path / "run")]) == 0
+    summary = (tmp_path / "run" / "summary.json").read_text()
+    capsys.readouterr()
+    _refused(run + ["--out", str(tmp_path / "run"), "--force", "--html", str(tmp_path / "run" / "summary.json")],
+             capsys, "would replace a file of the result in")
+    _refused(run + ["--force", "--html", str(cycle)], capsys, "--html " + str(cycle) + " is one of the run's inputs")
+    _refused(["paper", "--out", str(tmp_path / "run"), "--force", "--html", str(tmp_path / "run" / "ledger.csv")],
+             capsys, "would replace a file of the result in")
+    _refused(["report", str(tmp_path / "run"), "--force", "--out", str(tmp_path / "run" / "summary.json")],
+             capsys, "would replace a file of the result in")
+    assert (tmp_path / "run" / "summary.json").read_text() == summary
+    assert cycle.read_text().startswith("time_s,")
+
+
+def test_validate_html_is_not_a_measured_run_and_is_reported_alone(tmp_path, capsys):
+    pytest.importorskip("plotly")
+    measured = tmp_path / "run.csv"
+    measured.write_text((Path(__file__).resolve().parents[1] / "examples" / "measured" / "us06.csv").read_text())
+    argv = ["validate", "--vehicle", "tesla_model_3_rwd_2022", "--measured", str(measured)]
+    _refused(argv + ["--html", str(measured), "--force"], capsys, "is one of the run's inputs")
+    assert measured.read_text().startswith("time_s,")
+    assert main(argv + ["--html", str(tmp_path / "v.html")]) == 0
+    out = capsys.readouterr().out
+    assert f"wrote report {tmp_path / 'v.html'}" in out and "None" not in out
+
+
 def test_the_compile_notice(monkeypatch, capsys):
     import tractive.chain.simulate as sim
 

@@ -63,7 +63,7 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
 __all__ = ["describe_path", "prepare_output_dir", "atomic_write", "write_json", "jsonable", "output_set", "folder_lock",
-           "check_replaceable", "check_not_inputs", "check_finite_table", "os_error"]
+           "check_replaceable", "check_not_inputs", "check_report_file", "check_finite_table", "os_error"]
 
 _STAGING = "tractive-staging-"
 # errors of os.link on a file system that has no hard links: then a check and a rename
@@ -140,6 +140,27 @@ def check_not_inputs(outputs, inputs, *, option: str = "--out") -> None:
             if same:
                 raise InvalidInputError(f"{option} {describe_path(out)} is one of the run's inputs "
                                         f"({describe_path(inp)}); write the result to another file")
+
+
+#: Suffixes of the files a result folder holds (summary, ledger, time series, figures, range, reports).
+RESULT_SUFFIXES = (".json", ".csv", ".parquet", ".png")
+
+
+def check_report_file(path, *, overwrite: bool, inputs=(), out_dirs=(), option: str = "--html") -> None:
+    """Refuse, before a run, a report file it must not write: one that exists (unless
+    ``overwrite``) or is anything but a regular file, one of the run's ``inputs``, or a file of a
+    result folder among ``out_dirs`` named as a result file (:data:`RESULT_SUFFIXES`), which the
+    report would replace."""
+    check_replaceable(path, overwrite=overwrite)
+    check_not_inputs([path], inputs, option=option)
+    p = Path(os.fspath(path))
+    if p.suffix.lower() not in RESULT_SUFFIXES:
+        return
+    for out in out_dirs:
+        if out is not None and os.path.realpath(p.parent) == os.path.realpath(os.fspath(out)):
+            raise InvalidInputError(f"{option} {describe_path(p)} would replace a file of the result in "
+                                    f"{describe_path(out)} (its {', '.join(RESULT_SUFFIXES)} files); give the report "
+                                    "a name ending in .html")
 
 
 def _check_folder(out: Path) -> None:

@@ -141,6 +141,15 @@ def _notice_compile(parallel: bool = False) -> None:
         click.echo(COMPILE_NOTICE, err=True)
 
 
+def _check_html(html, force: bool, inputs=(), out=None) -> None:
+    """Refuse ``--html`` before the run (not after its results are written): an existing file
+    without ``--force``, an input of the run, or a file of ``--out``'s result."""
+    if html is not None:
+        from tractive._files import check_report_file
+
+        check_report_file(html, overwrite=force, inputs=[i for i in inputs if i is not None], out_dirs=[out])
+
+
 def _write_html(make, path, force: bool) -> None:
     """Write an HTML report through ``make(path, overwrite)`` and say where."""
     make(path, force)
@@ -214,6 +223,7 @@ def _run_and_write(name: str, out: str | None, time_step: float, gain: str, forc
                    as_json: bool, html: str | None = None) -> None:
     from tractive.paper.scenarios import get_scenario
 
+    _check_html(html, force, [name], out)
     scenario = get_scenario(name)
     result = scenario.run(time_step_s=time_step, gain=gain)
     written = []
@@ -420,6 +430,7 @@ def simulate_cmd(vehicle_arg, cycle_arg, out, fmt, on_limit, initial_soc, force,
     """Simulate a vehicle over a drive cycle: battery energy, Wh/km, SOC."""
     from tractive.chain.simulate import simulate
 
+    _check_html(html, force, [vehicle_arg, cycle_arg], out)
     vehicle = _weather_vehicle(vehicle_arg, settings, thermal)
     cycle = _load_cycle_arg(cycle_arg, repair, grade_smoothing_m, ambient_c)
     _note_weather(vehicle, cycle)
@@ -463,6 +474,7 @@ def range_cmd(vehicle_arg, cycle_arg, on_limit, out, force, as_json, repair, gra
     from tractive._files import atomic_write, check_finite_table, jsonable, output_set, write_json
     from tractive.chain.range import estimate_range
 
+    _check_html(html, force, [vehicle_arg, cycle_arg], out)
     vehicle = _weather_vehicle(vehicle_arg, settings, thermal)
     cycle = _load_cycle_arg(cycle_arg, repair, grade_smoothing_m, ambient_c)
     _note_weather(vehicle, cycle)
@@ -872,6 +884,7 @@ def sweep_run_cmd(spec_path, out, scheduler, workers, no_resume, force, quiet, w
             raise InvalidInputError("--tls-ca-file, --tls-cert and --tls-key apply to a dask scheduler: give "
                                     "--scheduler tls://HOST:PORT")
         security = {k: v for k, v in tls.items() if v is not None} | {"require_encryption": True}
+    _check_html(html, force, [spec_path], out)
     spec = read_sweep_spec(spec_path)
     _notice_compile(parallel=min(spec.chunk_size, spec.n_variants) >= 64)
     table = run_sweep(spec, out, scheduler=scheduler, progress=not quiet, resume=not no_resume, overwrite=force,
@@ -919,6 +932,10 @@ def report_cmd(folders, out, force):
     from tractive.output.report import comparison_report, range_report, run_report
 
     kinds = [folder_kind(f) for f in folders]
+    if out is not None:  # not one of the files it reads (the writer refuses an existing file without --force)
+        from tractive._files import check_report_file
+
+        check_report_file(out, overwrite=True, out_dirs=folders, option="--out")
     if len(folders) > 1:
         if any(k != "run" for k in kinds):
             raise InvalidInputError("a comparison takes result folders of simulate, paper or scenario --out; "

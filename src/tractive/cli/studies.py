@@ -15,8 +15,8 @@ import click
 import numpy as np
 import pandas as pd
 
-from tractive._files import (atomic_write, check_not_inputs, check_replaceable, describe_path, jsonable, os_error,
-                             prepare_output_dir, write_json)
+from tractive._files import (atomic_write, check_not_inputs, check_replaceable, check_report_file, describe_path,
+                             jsonable, os_error, prepare_output_dir, write_json)
 from tractive.cycles.csv import (DEFAULT_GRADE_SMOOTHING_M, MeasuredRun, check_current_sign, read_measured_csv,
                                  repair_note)
 from tractive.errors import InvalidInputError
@@ -136,8 +136,9 @@ def validate_measured_cli(measured_paths, vehicle, out=None, current_sign: str =
     if vehicle is None:
         raise InvalidInputError("give the vehicle to check against the measured runs (--vehicle PRESET or FILE.toml)")
     check_current_sign(current_sign)
-    if html is not None and Path(html).exists() and not force:
-        raise InvalidInputError(f"{html} exists; pass --force to replace it")
+    if html is not None:
+        check_report_file(html, overwrite=force, out_dirs=[out],
+                          inputs=[*measured_paths, *([vehicle] if not isinstance(vehicle, Vehicle) else [])])
     folder = prepare_output_dir(out, MEASURED_REPORT_FILES, overwrite=force) if out is not None else None
     if folder is not None:
         check_not_inputs([folder / n for n in MEASURED_REPORT_FILES],
@@ -169,8 +170,10 @@ def validate_measured_cli(measured_paths, vehicle, out=None, current_sign: str =
         click.echo(json.dumps(jsonable(result), indent=2))
     else:
         click.echo(format_measured(result))
-        if written:
+        if written and out is not None:
             click.echo(f"  wrote {len(written)} files to {out}")
+        elif written:  # the report alone
+            click.echo(f"  wrote report {html}")
     return result
 
 
