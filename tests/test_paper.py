@@ -120,6 +120,19 @@ def test_scenarios_listed_and_unknown_refused():
         get_scenario("papr")
 
 
+@pytest.mark.parametrize("step_s", [10.5, 50.0, 100.0, 1e9])
+def test_a_time_step_longer_than_a_table_segment_is_refused(step_s):
+    # at 50 s the samples fall where the torque table is 0: 0 kWh of shaft work against 0.797
+    with pytest.raises(InvalidInputError, match=r"shortest segment of the motor torque table .*allowed: up to 10 s"):
+        run_paper(time_step_s=step_s, gain="exact")
+
+
+def test_the_longest_time_step_allowed_still_samples_every_segment():
+    pos, _ = _reference_shaft_energy_j()
+    s = run_paper(time_step_s=10.0, gain="exact").summary  # every breakpoint of the torque table is a sample
+    assert s["motor_shaft_energy_motoring_j"] == pytest.approx(pos, rel=1e-2)
+
+
 def test_road_load_of_the_c_class(result):
     # 100 km/h on the flat with the 1.25 m/s head wind: drag 1/2 1.225 2.2 0.26 (27.78+1.25)^2 and
     # rolling 0.013 1625 9.81, written out by hand

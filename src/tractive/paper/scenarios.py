@@ -80,6 +80,15 @@ class Scenario:
             check_memory((end - start) / step + 1, PAPER_BYTES_PER_STEP,
                          f"scenario {self.name!r} at a time step of {step:g} s ({(end - start) / step + 1:.3g} steps)",
                          "choose a longer time step (--time-step)")
+            # a step longer than a segment of a table passes over its breakpoints (a step of 50 s
+            # samples the paper's torque only where it is 0 and gave 0 kWh of shaft work)
+            shortest, table = min((float(np.diff(tb.time_s).min()), tb.name)
+                                  for tb in (self.speed_table_rpm, self.torque_table_n_m))
+            if step > shortest * (1.0 + 1e-9):
+                raise InvalidInputError(
+                    f"time step {step:g} s is longer than the shortest segment of the {table} table of scenario "
+                    f"{self.name!r} ({shortest:g} s): the samples would pass over its breakpoints; allowed: up to "
+                    f"{shortest:g} s (--time-step)")
         t = time_grid(start, end, step)
         return t, rpm_to_rad_per_s(self.speed_table_rpm(t)), self.torque_table_n_m(t)
 
