@@ -318,11 +318,20 @@ def test_set_changes_a_parameter_as_the_file_would(capsys):
     ("bodi.mass_kg=1", "unknown section 'bodi'"),
     ("body.mass_kg=[1, 2", "is not a TOML value"),
     ("motor.type=\"pmdcc\"", "motor.type = 'pmdcc' is not known"),
+    ("mass_kg=1900", "a parameter is named with its section, here 'body.mass_kg'"),
 ])
 def test_set_errors_are_one_line(setting, message, capsys):
     assert main(["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--set", setting]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1, err
+
+
+def test_set_of_one_key_twice_with_two_values_is_refused(capsys):
+    argv = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--json"]
+    assert main(argv + ["--set", "body.mass_kg=1800", "--set", "body.mass_kg = 1900"]) == 2
+    err = capsys.readouterr().err
+    assert "--set body.mass_kg is given twice (1800 and 1900); give it once" in err and err.count("\n") == 1
+    assert main(argv + ["--set", "body.mass_kg=1800", "--set", "body.mass_kg=1800.0"]) == 0  # the same value
 
 
 def test_set_on_label_performance_charge_and_range_temperature_is_the_changed_vehicle(capsys):

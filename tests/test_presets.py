@@ -304,6 +304,17 @@ def test_negative_mass_names_the_key_and_range(tmp_path):
     assert "> 0 kg and <= 100000 kg" in message
 
 
+def test_replace_with_a_key_without_its_section_names_the_section():
+    bolt = load_vehicle("chevrolet_bolt_2017")
+    with pytest.raises(InvalidInputError, match="named with its section, here 'body.mass_kg'$"):
+        bolt.replace(mass_kg=2000.0)
+    with pytest.raises(InvalidInputError, match="'transmission.efficiency' or 'motor.efficiency'"):
+        bolt.replace(efficiency=0.9)
+    with pytest.raises(InvalidInputError, match="unknown key 'heft' in vehicle; valid keys: name,"):
+        bolt.replace(heft=2000.0)
+    assert bolt.replace(name="renamed").name == "renamed"  # a top-level key needs no section
+
+
 # --------------------------------------------------------------------------------------------------
 # Package data: attribution and licences
 # --------------------------------------------------------------------------------------------------

@@ -182,6 +182,8 @@ def apply_settings(vehicle, settings):
             if text.strip().startswith(("[", "{", '"', "'")) or not text.strip():
                 raise InvalidInputError(f"--set {key}: {text.strip()!r} is not a TOML value") from None
             value = text.strip()  # a bare word: a string (as name=My car)
+        if key in changes and changes[key] != value:
+            raise InvalidInputError(f"--set {key} is given twice ({changes[key]!r} and {value!r}); give it once")
         changes[key] = value
     if not changes:
         return vehicle

@@ -988,6 +988,12 @@ class Vehicle:
         for key, value in changes.items():
             section, _, field = key.partition(".")
             if not field:
+                if section not in _TOP_LEVEL and section not in _SECTIONS:
+                    homes = [f"{name}.{section}" for name, cls in _SECTIONS.items()
+                             if section in {f.name for f in dataclasses.fields(cls)}]
+                    if homes:  # a parameter named without its section ('mass_kg' for 'body.mass_kg')
+                        raise InvalidInputError(f"unknown key {printable(section)!r}: a parameter is named with its "
+                                                f"section, here {' or '.join(repr(h) for h in homes)}")
                 data[section] = value
                 continue
             if section not in _SECTIONS:
