@@ -326,6 +326,13 @@ def test_set_errors_are_one_line(setting, message, capsys):
     assert message in err and err.count("\n") == 1, err
 
 
+@pytest.mark.parametrize("cycle", ["udds", "hwfet"])
+def test_grade_smoothing_is_checked_for_a_cycle_without_elevation_too(cycle, capsys):
+    assert main(["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", cycle, "--grade-smoothing-m", "-5"]) == 2
+    err = capsys.readouterr().err
+    assert "grade_smoothing_m (--grade-smoothing-m) = -5 m is out of range; allowed: 0 to 100000 m" in err and err.count("\n") == 1
+
+
 def test_set_of_one_key_twice_with_two_values_is_refused(capsys):
     argv = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--json"]
     assert main(argv + ["--set", "body.mass_kg=1800", "--set", "body.mass_kg = 1900"]) == 2

@@ -128,6 +128,15 @@ def test_load_cycle_is_cached_and_immutable():
     assert load_cycle("udds").speed_m_per_s[10] != 99.0
 
 
+def test_a_folder_given_as_the_cycle_is_named_a_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "trips").mkdir()
+    with pytest.raises(InvalidInputError, match="drive cycle 'trips' is a folder, not a cycle CSV file"):
+        load_cycle("trips")
+    (tmp_path / "udds").mkdir()  # a folder does not hide a built-in cycle of its name
+    assert load_cycle("udds") is load_cycle(" UDDS ")
+
+
 def test_load_cycle_unknown_name_suggests_and_lists():
     with pytest.raises(InvalidInputError) as err:
         load_cycle("wltc_clas3b")

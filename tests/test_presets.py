@@ -304,6 +304,13 @@ def test_negative_mass_names_the_key_and_range(tmp_path):
     assert "> 0 kg and <= 100000 kg" in message
 
 
+def test_a_folder_given_as_the_vehicle_is_named_a_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "cars").mkdir()
+    with pytest.raises(InvalidInputError, match="vehicle 'cars' is a folder, not a vehicle TOML file or a preset"):
+        load_vehicle("cars")
+
+
 def test_replace_with_a_key_without_its_section_names_the_section():
     bolt = load_vehicle("chevrolet_bolt_2017")
     with pytest.raises(InvalidInputError, match="named with its section, here 'body.mass_kg'$"):

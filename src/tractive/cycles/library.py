@@ -158,8 +158,23 @@ def load_cycle(name, phase: str | None = None, *, repair: bool = False) -> Drive
         from tractive.cycles.csv import read_cycle_csv
 
         return read_cycle_csv(name, repair=repair)
-    key, ph = _resolve(name, phase)
+    try:
+        key, ph = _resolve(name, phase)
+    except InvalidInputError:
+        if _is_folder(name):
+            raise InvalidInputError(f"drive cycle {name!r} is a folder, not a cycle CSV file or a built-in cycle "
+                                    "name (tractive.list_cycles())") from None
+        raise
     return _load_builtin(key) if ph is None else _load_phase(key, ph)
+
+
+def _is_folder(name) -> bool:
+    import os
+
+    try:
+        return isinstance(name, str) and os.path.isdir(name)
+    except (OSError, ValueError):
+        return False
 
 
 def _is_path(name) -> bool:

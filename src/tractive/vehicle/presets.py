@@ -108,8 +108,18 @@ def load_vehicle(name_or_path: str | os.PathLike) -> Vehicle:
         return read_vehicle_toml(name_or_path)
     key = _normalise(name_or_path)
     if key not in _names():
+        if _is_folder(name_or_path):
+            raise InvalidInputError(f"vehicle {name_or_path!r} is a folder, not a vehicle TOML file or a preset name "
+                                    "(tractive.vehicle.presets.list_presets())")
         raise _unknown(name_or_path)
     return _load_preset(key)
+
+
+def _is_folder(name: str) -> bool:
+    try:
+        return Path(name).is_dir()
+    except (OSError, ValueError):
+        return False
 
 
 def _is_file(name: str) -> bool:
