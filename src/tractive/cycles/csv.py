@@ -458,6 +458,30 @@ def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.nda
     return np.append(carried, carried[-1]), notes
 
 
+_OTHER_DELIMITERS = {";": "semicolons", "\t": "tabs", "|": "vertical bars"}
+
+
+def _delimiter_error(header: str, label: str) -> InvalidInputError | None:
+    """The error for a header separated by something other than commas (a spreadsheet's ';' export), else None."""
+    if "," in header:
+        return None
+    for sep, name in _OTHER_DELIMITERS.items():
+        if sep in header:
+            return InvalidInputError(
+                f"{label} is separated by {name} ({sep!r}), not commas: tractive reads comma-separated files with a "
+                "decimal point (time_s,speed_kmh then 0,12.5); save it as such")
+    return None
+
+
+def _first_line(source: Any) -> str:
+    """The header line of a file (at most 64 KiB of it), '' when there is none or it cannot be read."""
+    try:
+        with open(source, "rb") as fh:
+            return fh.read(65536).split(b"\n", 1)[0].decode("utf-8", "replace").removeprefix("\ufeff")
+    except (OSError, TypeError, ValueError):
+        return ""
+
+
 def _read_table(source: Any, label: str) -> pd.DataFrame:
     try:
         with warnings.catch_warnings():
@@ -473,7 +497,11 @@ def _read_table(source: Any, label: str) -> pd.DataFrame:
     except pd.errors.EmptyDataError:
         frame = pd.DataFrame()
     except Exception as exc:
+        if isinstance(source, (str, os.PathLike)) and (hint := _delimiter_error(_first_line(source), label)):
+            raise hint from exc
         raise InvalidInputError(f"{label} cannot be read as CSV: {_one_line(exc)}") from exc
+    if len(frame.columns) == 1 and (hint := _delimiter_error(str(frame.columns[0]), label)):
+        raise hint
     if len(frame.columns) == 0:
         raise InvalidInputError(
             f"{label} is empty (or its first line is blank): expected a CSV header line with column '{TIME_COLUMN}'"
