@@ -573,6 +573,9 @@ def test_csv_missing_or_unreadable(tmp_path):
         ("time_s,speed_kmh\n0,0\n1,-3\n", ["negative speed -3", "column 'speed_kmh'", "row 2 (line 3)"]),
         ("time_s,speed_kmh,grade,elevation_m\n0,0,0,0\n1,1,0,0\n", ["more than one grade column (grade, elevation_m)"]),
         ("time_s,speed_kmh,grade_rad\n0,0,0\n1,1,1.6\n", ["grade_rad 1.6", "row 2 (line 3)", "between -pi/2 and pi/2"]),
+        ("time_s,speed_kmh,grade\n0,0,0\n1,1,5\n", ["grade 5 at row 2 (line 3) would be 500 %", "5 % is 0.05",
+                                                      "allowed: -1 to 1"]),
+        ("time_s,speed_kmh,grade\n0,0,0\n1,1,-1.5\n", ["grade -1.5 at row 2 (line 3) would be -150 %"]),
         ("time_s,speed_kmh,grade\n0,0,0\n1,1,steep\n", ["non-numeric value 'steep'", "column 'grade'"]),
         ("time_s,speed_kmh,elevation_m\n0,0,0\n1,1,\n", ["missing value in column 'elevation_m' at row 2 (line 3) cannot be filled: no value after it"]),
         ("time_s,speed_kmh,time_s\n0,0,0\n1,1,1\n", ["column 'time_s' appears more than once"]),
@@ -585,6 +588,11 @@ def test_csv_missing_or_unreadable(tmp_path):
 )
 def test_csv_bad_content(tmp_path, text, fragments):
     assert_csv_error(write_text(tmp_path, text), *fragments)
+
+
+def test_a_grade_column_up_to_45_degrees_loads(tmp_path):
+    c = read_cycle_csv(write_text(tmp_path, "time_s,speed_kmh,grade\n0,0,0.35\n1,1,-1\n"))
+    np.testing.assert_allclose(c.grade_rad, [math.atan(0.35), -math.pi / 4])
 
 
 def test_unknown_extra_columns_are_ignored_even_if_bad(tmp_path):

@@ -354,7 +354,7 @@ def write(tmp_path, data: bytes | str, name: str = "c.csv") -> Path:
         ("time_s,speed_m_per_s,elevation_m\n0,1,1e308\n1,1,-1e308\n", ["steeper than vertical"]),
         ("time_s,speed_m_per_s,speed_kmh\n0,1e308,1e308\n1,-1e308,1\n", ["disagree"]),
         # a grade of 1e17 (arctan rounds to pi/2) was refused without naming the file
-        ("time_s,speed_kmh,grade\n0,0,1e17\n1,1,0\n", ["c.csv", "grade_rad must be between"]),
+        ("time_s,speed_kmh,grade\n0,0,1e17\n1,1,0\n", ["c.csv", "grade 1e+17 at row 1 (line 2)"]),
         # a column name with a newline gave a message on two lines
         ('"tim\ne_s",speed_kmh\n0,0\n1,1\n', ["no time column", "tim\\ne_s"]),
         ('time_s,"speed\x1e",x\n0,0,0\n1,1,1\n', ["no speed column", "speed\\x1e"]),

@@ -110,6 +110,9 @@ DEFAULT_GRADE_SMOOTHING_M = 150.0
 #: passes and motorways stay below 20 % and 8 %. Averaged over the default smoothing length
 #: nothing driven exceeds 30 %; a steeper grade is an artefact and is clipped (and reported).
 MAX_ROAD_GRADE = 0.30
+#: Steepest grade a cycle file's ``grade`` column (rise over run) may give (45 degrees): beyond any
+#: road, so a larger value is a percentage, refused.
+MAX_GRADE_COLUMN = 1.0
 #: An altitude change between two samples of more than this [m] plus MAX_ROAD_GRADE times the
 #: distance travelled is a jump (a spike or a step of the logger), not road: refused, or with
 #: repair ignored. The i3 trips change by at most 0.2 m per second; a GPS fix that changes
@@ -646,13 +649,21 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
     if grade_raw is None:
         grade = np.zeros(time.size)
     elif grade_cols[0] == "grade":
+        bad = ~(np.abs(grade_raw) <= MAX_GRADE_COLUMN)
+        if bad.any():  # a percentage, most likely
+            i = int(np.argmax(bad))
+            raise InvalidInputError(
+                f"{label}: grade {grade_raw[i]:g} at {where(idx[i])} would be {100 * grade_raw[i]:g} % (rise over run); "
+                f"grade is a fraction, 5 % is 0.05; allowed: -{MAX_GRADE_COLUMN:g} to {MAX_GRADE_COLUMN:g} (45 degrees; "
+                "the steepest streets reach about 0.35)")
         grade = np.arctan(grade_raw)
-    elif grade_cols[0] == "grade_rad":
+    elif grade_cols[0] == "grade_rad":  # any angle a DriveCycle takes (write_cycle_csv writes this column)
         bad = ~(np.abs(grade_raw) < HALF_PI)
         if bad.any():
             i = int(np.argmax(bad))
             raise InvalidInputError(
-                f"{label}: grade_rad {grade_raw[i]:g} at {where(idx[i])} is not between -pi/2 and pi/2"
+                f"{label}: grade_rad {grade_raw[i]:g} at {where(idx[i])} is not between -pi/2 and pi/2 (radians, "
+                "not degrees)"
             )
         grade = grade_raw
     try:
