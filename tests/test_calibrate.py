@@ -533,7 +533,7 @@ def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, c
     assert "--vehicle" in capsys.readouterr().err
     # options of the measured check are refused for the preset validation rather than ignored
     assert main(["validate", "--repair"]) == 2
-    assert "--repair apply to measured runs only" in capsys.readouterr().err
+    assert "--repair applies to measured runs only" in capsys.readouterr().err
     # a vehicle that cannot follow a run is named, with status 2
     weak = true_vehicle.replace(**{"motor.max_power_w": 20e3}).write_toml(tmp_path / "weak.toml")
     assert main(["validate", "--vehicle", str(weak), "--current-sign", "discharge-negative",

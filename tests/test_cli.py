@@ -411,7 +411,9 @@ def test_set_on_validate_applies_to_measured_runs_only(capsys):
     base = json.loads(capsys.readouterr().out)
     assert heavy["runs"][0]["energy_simulated_j"] > base["runs"][0]["energy_simulated_j"]
     assert main(["validate", "--set", "body.mass_kg=2000"]) == 2
-    assert "--set apply to measured runs only" in capsys.readouterr().err
+    assert "--set applies to measured runs only" in capsys.readouterr().err
+    assert main(["validate", "--set", "body.mass_kg=1900", "--window", "5"]) == 2
+    assert "--window, --set apply to measured runs only: give them with" in capsys.readouterr().err
 
 
 def test_vehicle_export_round_trips_and_refuses_to_overwrite(tmp_path, capsys):

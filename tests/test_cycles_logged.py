@@ -375,7 +375,7 @@ def test_cli_options(tmp_path, capsys):
     assert main(["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", str(g), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["distance_m"] == pytest.approx(1190.0, rel=1e-5)
     assert main(["validate", "--grade-smoothing-m", "100"]) == 2
-    assert "apply to measured runs only" in capsys.readouterr().err
+    assert "applies to measured runs only" in capsys.readouterr().err
 
 
 def test_cli_measured_runs_take_the_options(tmp_path, capsys):

@@ -836,7 +836,8 @@ def validate_cmd(out, vehicle, measured, current_sign, window_s, force, as_json,
     if given:
         shown = (", ".join(given).replace("--window-s", "--window").replace("--ambient-c", "--ambient-temperature")
                  .replace("--settings", "--set"))
-        raise InvalidInputError(f"{shown} apply to measured runs only: give them with --vehicle and --measured FILE.csv")
+        verb, them = ("apply", "them") if len(given) > 1 else ("applies", "it")
+        raise InvalidInputError(f"{shown} {verb} to measured runs only: give {them} with --vehicle and --measured FILE.csv")
     from tractive.cli.studies import validate_cli
 
     validate_cli(out, force, as_json)
