@@ -205,8 +205,12 @@ def test_bad_arguments():
         simulate(CAR, load_cycle("udds"), on_limit="clip")
     with pytest.raises(InvalidInputError, match="initial_soc"):
         simulate(CAR, load_cycle("udds"), initial_soc=1.5)
-    with pytest.raises(InvalidInputError, match="must be a tractive DriveCycle"):
+    with pytest.raises(InvalidInputError, match="must be a tractive DriveCycle, got str \\(load a built-in cycle"):
         simulate(CAR, "udds")
+    with pytest.raises(InvalidInputError, match="initial_soc must be a number \\(0 to 1\\), got '0.5'"):
+        simulate(CAR, load_cycle("udds"), initial_soc="0.5")
+    with pytest.raises(InvalidInputError, match="initial_soc = 1.5 is out of range; allowed: 0 to 1"):
+        simulate(CAR, load_cycle("udds"), initial_soc=1.5)
 
 
 def _presets():

@@ -160,7 +160,8 @@ def check_vehicle(vehicle) -> None:
 def check_run_arguments(cycle, on_limit: str) -> None:
     """Refuse a cycle that is not a DriveCycle and an unknown ``on_limit``."""
     if not isinstance(cycle, DriveCycle):
-        raise InvalidInputError(f"cycle must be a tractive DriveCycle, got {type(cycle).__name__}")
+        hint = " (load a built-in cycle or a CSV file with tractive.load_cycle)" if isinstance(cycle, str) else ""
+        raise InvalidInputError(f"cycle must be a tractive DriveCycle, got {type(cycle).__name__}{hint}")
     if on_limit not in ON_LIMIT_CHOICES:
         raise InvalidInputError(f"on_limit must be one of {', '.join(ON_LIMIT_CHOICES)}, got {on_limit!r}")
 
@@ -224,7 +225,9 @@ def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", in
     check_run_arguments(cycle, on_limit)
     b = vehicle.battery
     soc0 = b.start_soc if initial_soc is None else initial_soc
-    if isinstance(soc0, bool) or not isinstance(soc0, (int, float)) or not 0.0 <= soc0 <= 1.0:
+    if isinstance(soc0, bool) or not isinstance(soc0, (int, float)):
+        raise InvalidInputError(f"initial_soc must be a number (0 to 1), got {describe_value(soc0)}")
+    if not 0.0 <= soc0 <= 1.0:
         raise InvalidInputError(f"initial_soc = {describe_value(soc0)} is out of range; allowed: 0 to 1")
     if soc0 < b.soc_min:
         raise InvalidInputError(f"initial_soc = {soc0:g} is below the battery's usable window (battery.soc_min = "
