@@ -359,6 +359,45 @@ def test_outside_force_does_not_replace_a_device_or_pipe_given_as_out(tmp_path, 
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
 
 
+@pytest.fixture
+def no_hang():
+    """Fail (rather than wait for ever) when a test blocks, e.g. on opening a named pipe."""
+    def fail(signum, frame):
+        raise TimeoutError("blocked for 20 s")
+
+    previous = signal.signal(signal.SIGALRM, fail)
+    signal.alarm(20)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.mark.parametrize("kind", ["named pipe", "device"])
+def test_inputs_that_are_pipes_or_devices_are_refused_without_reading(tmp_path, capsys, no_hang, kind):
+    def special(name):
+        if kind == "device":  # a link to one, with the suffix the command expects
+            (tmp_path / name).symlink_to("/dev/null")
+        else:
+            os.mkfifo(tmp_path / name)  # reading one would wait for a writer
+        return str(tmp_path / name)
+
+    bolt = ["--vehicle", "chevrolet_bolt_2017"]
+    cases = [
+        (["simulate", *bolt, "--cycle", special("trip.csv")], "cycle file"),
+        (["simulate", "--vehicle", special("car.toml"), "--cycle", "udds"], "vehicle file"),
+        (["validate", *bolt, "--measured", special("run.csv")], "measured file"),
+        (["scenario", special("case.toml")], "scenario file"),
+        (["sweep-design", special("spec.toml")], "sweep spec"),
+    ]
+    if kind == "device":  # and the device itself, without a suffix
+        cases += [(["simulate", *bolt, "--cycle", "/dev/null"], "cycle file"),
+                  (["simulate", "--vehicle", "/dev/null", "--cycle", "udds"], "vehicle file")]
+    for argv, what in cases:
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert what in err and f"is a {kind}, not a regular file" in err and err.count("\n") == 1, err
+
+
 def test_outside_force_does_not_replace_a_link_in_the_output_folder(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()

@@ -63,7 +63,8 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
 __all__ = ["describe_path", "prepare_output_dir", "atomic_write", "write_json", "jsonable", "output_set", "folder_lock",
-           "check_replaceable", "check_not_inputs", "check_report_file", "check_finite_table", "os_error"]
+           "check_replaceable", "check_not_inputs", "check_report_file", "check_finite_table", "os_error",
+           "special_file_kind"]
 
 _STAGING = "tractive-staging-"
 # errors of os.link on a file system that has no hard links: then a check and a rename
@@ -107,6 +108,16 @@ def _lstat(name, dir_fd: int | None = None):
         return None
     except OSError as exc:
         raise os_error(exc, "look at", name) from None
+
+
+def special_file_kind(path) -> str | None:
+    """What an input path is when it is neither a regular file nor absent (links followed): 'folder',
+    'device', 'named pipe' (whose reading would wait for a writer), 'socket'; else None."""
+    try:
+        st = os.stat(os.fspath(path))
+    except (OSError, ValueError, TypeError):  # absent, a name too long, a NUL: the reader says so
+        return None
+    return None if stat.S_ISREG(st.st_mode) else _kind(st.st_mode)
 
 
 def check_replaceable(path, *, overwrite: bool, dir_fd: int | None = None, label=None) -> bool:

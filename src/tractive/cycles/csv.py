@@ -50,7 +50,7 @@ import numpy as np
 import pandas as pd
 
 from tractive._checks import as_finite_array, check_scalar, printable, suggest
-from tractive._files import atomic_write, describe_path, os_error
+from tractive._files import atomic_write, describe_path, os_error, special_file_kind
 from tractive.cycles.cycle import (
     AMBIENT_COLUMN,
     AMBIENT_TEMPERATURE_RANGE_C,
@@ -704,6 +704,8 @@ def _check_input_file(p: Path, label: str) -> None:
             raise InvalidInputError(f"{label} is a directory, not a CSV file")
     except OSError as exc:  # a name too long for the system, ...
         raise os_error(exc, "read", p) from None
+    if (kind := special_file_kind(p)) is not None:  # a device, or a named pipe whose reading would wait
+        raise InvalidInputError(f"{label} is a {kind}, not a regular file")
 
 
 def _check_smoothing(grade_smoothing_m: Any) -> float:

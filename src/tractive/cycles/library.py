@@ -188,8 +188,8 @@ def _is_path(name) -> bool:
         return False
     if name.lower().endswith(".csv"):
         return True
-    try:
-        return os.path.isfile(name)
+    try:  # a regular file, or a device or pipe, which the reader refuses by name
+        return os.path.exists(name) and not os.path.isdir(name)
     except (OSError, ValueError):  # a NUL in the name, a name too long
         return False
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from tractive._checks import check_memory, check_scalar, suggest
+from tractive._files import special_file_kind
 from tractive.errors import InvalidInputError
 from tractive.output.results import DrivetrainResult
 from tractive.paper.drivetrain import drivetrain_parameters, simulate_drivetrain
@@ -192,6 +193,8 @@ def scenario_from_dict(data: dict, *, where: str = "scenario", base_dir=".") -> 
 def read_scenario_toml(path) -> Scenario:
     """Read a scenario file (see :func:`scenario_from_dict`); errors name the file and the key."""
     p = Path(path)
+    if (kind := special_file_kind(p)) is not None:  # a folder, a device, a pipe (whose reading would wait)
+        raise InvalidInputError(f"scenario file {p} is a {kind}, not a regular file")
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:

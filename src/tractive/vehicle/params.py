@@ -1142,6 +1142,10 @@ def read_vehicle_toml(path_or_text, *, is_text: bool = False) -> Vehicle:
     else:
         path = Path(path_or_text)
         label = str(path)
+        from tractive._files import special_file_kind
+
+        if (kind := special_file_kind(path)) is not None:  # a folder, a device, a pipe (whose reading would wait)
+            raise InvalidInputError(f"vehicle file {path} is a {kind}, not a regular file")
         try:
             text = path.read_bytes().decode("utf-8")  # as written: no newline translation, same as is_text=True
         except FileNotFoundError:

@@ -123,9 +123,10 @@ def _is_folder(name: str) -> bool:
 
 
 def _is_file(name: str) -> bool:
-    """Whether ``name`` is a file; a name the system cannot take (too long, a NUL in it) is not one."""
+    """Whether ``name`` is a file (or a device or pipe, which the reader refuses by name); a name the
+    system cannot take (too long, a NUL in it) is not one."""
     try:
-        return Path(name).is_file()
+        return Path(name).exists() and not Path(name).is_dir()
     except (OSError, ValueError):
         return False
 

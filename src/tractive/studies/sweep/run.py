@@ -41,7 +41,7 @@ from tractive.chain import pack
 from tractive.chain.kernel import set_kernel_threads
 from tractive.errors import InvalidInputError
 from tractive._checks import check_memory, describe_value, suggest
-from tractive._files import describe_path
+from tractive._files import describe_path, special_file_kind
 from tractive._progress import Progress
 
 __all__ = ["SweepSpec", "MonteCarlo", "Distribution", "read_sweep_spec", "sweep_spec_from_dict", "run_sweep",
@@ -530,6 +530,8 @@ def read_sweep_spec(path) -> SweepSpec:
     """
     p = Path(os.fspath(path))
     where = f"sweep spec '{p}': "
+    if (kind := special_file_kind(p)) is not None:  # a device, or a pipe whose reading would wait
+        raise InvalidInputError(f"{where}is a {kind}, not a regular file")
     try:
         raw = p.read_bytes()
     except OSError as exc:
