@@ -10,6 +10,7 @@ never read here; see scripts/calibrate_measured.py.)
 """
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -526,6 +527,13 @@ def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, c
     # the files count discharge as negative: read the other way, the sign is caught
     assert main(["validate", "--vehicle", str(vehicle_file), "--measured", str(csv_runs[0])]) == 2
     assert "current sign is probably reversed" in capsys.readouterr().err
+    # and a file that counts discharge as positive, read as negative: the hint is the other convention,
+    # not the one given (it said "use --current-sign discharge-negative")
+    us06 = Path(__file__).resolve().parents[1] / "examples" / "measured" / "us06.csv"
+    assert main(["validate", "--vehicle", "tesla_model_3_rwd_2022", "--measured", str(us06),
+                 "--current-sign", "discharge-negative"]) == 2
+    err = capsys.readouterr().err
+    assert "read the file with the other sign convention" in err and err.count("\n") == 1
     # half of the pair is an error that says what is missing
     assert main(["validate", "--vehicle", str(vehicle_file)]) == 2
     assert "--measured" in capsys.readouterr().err

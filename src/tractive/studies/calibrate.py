@@ -408,7 +408,8 @@ def check_current_sign_of_run(prep: _Prepared, simulated_j: np.ndarray, who: str
         raise InvalidInputError(
             f"measured run '{printable(prep.run.name)}' charges the battery on balance ({measured / 3.6e6:.3g} kWh) while the "
             f"{who} needs {simulated / 3.6e6:.3g} kWh to drive it: the current sign is probably reversed; "
-            "use current_sign='discharge-negative' (--current-sign discharge-negative)")
+            "read the file with the other sign convention (current_sign='discharge-negative' or 'discharge-positive', "
+            "--current-sign)")
 
 
 def _step_energy_j(power_w: np.ndarray, step_s: np.ndarray) -> np.ndarray:
