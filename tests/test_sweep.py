@@ -272,6 +272,11 @@ def test_bad_run_arguments(tmp_path, monkeypatch):
         run_sweep({"a": 1}, tmp_path / "out")
     with pytest.raises(InvalidInputError, match="workers must be"):
         run_sweep(spec, tmp_path / "out", workers=0)
+    monkeypatch.setattr(os, "cpu_count", lambda: 4)
+    with pytest.raises(InvalidInputError, match="workers = 1000 .* more than this machine's 4 cores; allowed: 1 to 4"):
+        run_sweep(spec, tmp_path / "out", workers=1000)  # a thousand processes, each with numba loaded
+    assert not (tmp_path / "out").exists()
+    monkeypatch.undo()
     with pytest.raises(InvalidInputError, match="scheduler must be None"):
         run_sweep(spec, tmp_path / "out", scheduler=3, progress=False)
     monkeypatch.setitem(sys.modules, "distributed", None)

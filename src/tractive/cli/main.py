@@ -861,7 +861,7 @@ def vehicle_schema_cmd():
                    "default: local.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Local worker processes (default: half the cores, each running the compiled kernel on two "
-                   "threads; on a 2-core machine that is 1, i.e. this process).")
+                   "threads; on a 2-core machine that is 1, i.e. this process; at most one a core).")
 @click.option("--no-resume", is_flag=True, help="Do not keep the chunks a previous run of this sweep finished.")
 @click.option("--force", is_flag=True, help="Replace what the folder holds (another sweep, or this one with --no-resume).")
 @click.option("--quiet", is_flag=True, help="No progress line on stderr.")

@@ -701,6 +701,13 @@ def _with_design_columns(frame: pd.DataFrame, design: pd.DataFrame) -> pd.DataFr
     return frame
 
 
+def max_local_workers() -> int:
+    """Most local worker processes a sweep starts: one a core (at least 2, the default of
+    :func:`run_sweep`); more would only share the cores, each holding its own interpreter, numba
+    and chunk."""
+    return max(2, os.cpu_count() or 1)
+
+
 def _init_worker(threads: int, parent_pid: int | None = None) -> None:  # pragma: no cover - in the workers
     if parent_pid is not None:
         _die_with_parent(parent_pid)
@@ -968,6 +975,9 @@ def run_sweep(spec: SweepSpec, out_dir, *, scheduler=None, progress: bool = True
         raise InvalidInputError(f"spec must be a SweepSpec (see read_sweep_spec), got {describe_value(spec)}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidInputError(f"workers must be a whole number >= 1, got {describe_value(workers)}")
+    if scheduler is None and workers > max_local_workers():  # each a process with numba loaded
+        raise InvalidInputError(f"workers = {workers} (--workers) local processes is more than this machine's "
+                                f"{os.cpu_count() or 1} cores; allowed: 1 to {max_local_workers()}")
     if scheduler is not None and not isinstance(scheduler, str) and security is not None:
         raise InvalidInputError("security applies to a scheduler address; a distributed.Client has its own")
     if isinstance(scheduler, str):
