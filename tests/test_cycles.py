@@ -135,6 +135,9 @@ def test_a_folder_given_as_the_cycle_is_named_a_folder(tmp_path, monkeypatch):
         load_cycle("trips")
     (tmp_path / "udds").mkdir()  # a folder does not hide a built-in cycle of its name
     assert load_cycle("udds") is load_cycle(" UDDS ")
+    (tmp_path / "trip.csv").write_text("time_s,speed_kmh\n0,0\n1,1\n")
+    with pytest.raises(InvalidInputError, match="phase 'low' applies to built-in WLTC cycles, not to the file trip.csv"):
+        load_cycle("trip.csv:low")
 
 
 def test_load_cycle_unknown_name_suggests_and_lists():

@@ -309,6 +309,9 @@ def test_a_folder_given_as_the_vehicle_is_named_a_folder(tmp_path, monkeypatch):
     (tmp_path / "cars").mkdir()
     with pytest.raises(InvalidInputError, match="vehicle 'cars' is a folder, not a vehicle TOML file or a preset"):
         load_vehicle("cars")
+    for blank in ("", "  "):  # not the current folder, nor a preset 'nearest' to nothing
+        with pytest.raises(InvalidInputError, match=f"vehicle '{blank}' is blank; give a preset name"):
+            load_vehicle(blank)
 
 
 def test_replace_with_a_key_without_its_section_names_the_section():

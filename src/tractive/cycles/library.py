@@ -164,6 +164,10 @@ def load_cycle(name, phase: str | None = None, *, repair: bool = False) -> Drive
         if _is_folder(name):
             raise InvalidInputError(f"drive cycle {name!r} is a folder, not a cycle CSV file or a built-in cycle "
                                     "name (tractive.list_cycles())") from None
+        head, colon, _ = name.partition(":") if isinstance(name, str) else ("", "", "")
+        if colon and _is_path(head):
+            raise InvalidInputError(f"phase {name[len(head) + 1:]!r} applies to built-in WLTC cycles, not to the file "
+                                    f"{head}") from None
         raise
     return _load_builtin(key) if ph is None else _load_phase(key, ph)
 

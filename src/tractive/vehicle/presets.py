@@ -107,6 +107,9 @@ def load_vehicle(name_or_path: str | os.PathLike) -> Vehicle:
     if name_or_path.lower().endswith(_SUFFIX) or _is_file(name_or_path):
         return read_vehicle_toml(name_or_path)
     key = _normalise(name_or_path)
+    if not key:
+        raise InvalidInputError(f"vehicle {name_or_path!r} is blank; give a preset name (tractive.vehicle.presets."
+                                "list_presets()) or a vehicle TOML file")
     if key not in _names():
         if _is_folder(name_or_path):
             raise InvalidInputError(f"vehicle {name_or_path!r} is a folder, not a vehicle TOML file or a preset name "
@@ -117,7 +120,7 @@ def load_vehicle(name_or_path: str | os.PathLike) -> Vehicle:
 
 def _is_folder(name: str) -> bool:
     try:
-        return Path(name).is_dir()
+        return bool(name.strip()) and Path(name).is_dir()  # Path('') is the current folder
     except (OSError, ValueError):
         return False
 
@@ -126,7 +129,7 @@ def _is_file(name: str) -> bool:
     """Whether ``name`` is a file (or a device or pipe, which the reader refuses by name); a name the
     system cannot take (too long, a NUL in it) is not one."""
     try:
-        return Path(name).exists() and not Path(name).is_dir()
+        return bool(name.strip()) and Path(name).exists() and not Path(name).is_dir()
     except (OSError, ValueError):
         return False
 
