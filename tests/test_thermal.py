@@ -508,3 +508,32 @@ def test_bad_heater_variations_are_refused(values, message):
 def test_charge_temperatures_varied_across_each_other_are_refused():
     with pytest.raises(InvalidInputError, match="must be below"):
         pack.validate_variations(thermal_vehicle(), {"pack_thermal.charge_zero_temperature_k": [270.0, 290.0]}, 2)
+
+
+@pytest.mark.parametrize("tables", [("cabin",), ("cabin", "hvac"), ("pack_thermal",), ("warm_up",)])
+def test_a_vehicle_with_some_thermal_tables_writes_its_results(tables, tmp_path):
+    """The temperature of a model the vehicle lacks is None in the summary and an empty column in
+    the file (it was NaN, and --json and --out refused the run)."""
+    import json
+
+    import pandas as pd
+
+    from tractive.output.load import read_result
+
+    car = load_vehicle("chevrolet_bolt_2017").replace(**{t: {} for t in tables})
+    cycle = load_cycle("udds").with_ambient_temperature(-7.0)
+    run = simulate(car, cycle)
+    s = run.summary
+    for model, key in (("cabin", "cabin_temperature_start_k"), ("pack_thermal", "pack_temperature_start_k")):
+        if model in tables:
+            assert s[key] is not None and math.isfinite(s[key])
+        else:
+            assert s[key] is None and s[key.replace("_start_", "_end_")] is None
+    json.dumps(s, allow_nan=False)
+    run.save(tmp_path / "run", figures=False)
+    back = read_result(tmp_path / "run")
+    series = pd.read_csv(tmp_path / "run" / "timeseries.csv")
+    for model, column in (("cabin", "cabin_temperature_k"), ("pack_thermal", "pack_temperature_k")):
+        assert series[column].isna().all() == (model not in tables)
+    assert back.summary == json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert back.summary["battery_terminal_energy_j"] == pytest.approx(s["battery_terminal_energy_j"], rel=1e-12)

@@ -462,13 +462,18 @@ def jsonable(value: Any, where: str = "") -> Any:
     return value
 
 
-def check_finite_table(frame, label: str) -> None:
-    """Refuse a table (a DataFrame) with a NaN or infinity in a float column, naming column and row."""
+def check_finite_table(frame, label: str, *, empty_columns_ok: bool = False) -> None:
+    """Refuse a table (a DataFrame) with a NaN or infinity in a float column, naming column and row.
+
+    ``empty_columns_ok``: a column that is NaN in every row (the temperature of a thermal model the
+    vehicle lacks) is no number at all and is let through (CSV writes it as empty cells)."""
     for name, column in frame.items():
         values = np.asarray(column)
         if values.dtype.kind != "f":
             continue
         bad = ~np.isfinite(values)
+        if empty_columns_ok and values.size and np.isnan(values).all():
+            continue
         if bad.any():
             i = int(np.argmax(bad))
             raise InvalidInputError(f"refusing to write {label}: {name} is not finite at row {i} ({values[i]}); the "

@@ -353,8 +353,8 @@ def simulation_result(vehicle: Vehicle, cycle: DriveCycle, name, row: np.ndarray
         "min_battery_voltage_v": s["min_battery_voltage_v"],
         "max_battery_current_a": s["max_battery_current_a"],
     }
-    if thermal:
-        summary.update({k: s[k] for k in THERMAL_SUMMARY})
+    if thermal:  # the temperatures of a model the vehicle lacks (a [cabin] without a [pack_thermal]) are None
+        summary.update({k: s[k] if not k.endswith("_k") or np.isfinite(s[k]) else None for k in THERMAL_SUMMARY})
     return SimulationResult(timeseries=ts, ledger=ledger, summary=summary, name=name or f"{vehicle.name} on {cycle.name}",
                             parameters={"vehicle": vehicle.to_dict(), "cycle": cycle.name})
 

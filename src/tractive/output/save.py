@@ -65,7 +65,7 @@ def save_result(result, out_dir, *, overwrite: bool = False, figures: bool = Tru
     jsonable(result.parameters, "parameters")
     ledger = result.ledger.to_frame()
     check_finite_table(ledger, "ledger.csv")
-    check_finite_table(result.timeseries, series)
+    check_finite_table(result.timeseries, series, empty_columns_ok=True)  # the temperature of a model it lacks
     with output_set(out_dir, names, overwrite=overwrite, inputs=inputs) as stage:
         written = [
             write_json(result.summary, stage / "summary.json"),
