@@ -169,6 +169,25 @@ def test_bad_charger_spec(text, words):
         parse_charger(text)
 
 
+def test_a_level_1_charger_below_c_over_20_charges():
+    # 1.4 kW (120 V, 12 A) into the Bolt's 161 A h pack is about 3.4 A, below C/20 (8 A): it was refused
+    # as if the constant-voltage phase had ended
+    car = load_vehicle("chevrolet_bolt_2017")
+    slow = charge(car, 0.2, 0.8, parse_charger("ac:1.4"))
+    s = slow.summary
+    assert set(slow.timeseries["limit"]) == {"power"}
+    assert s["duration_s"] == pytest.approx(s["grid_energy_j"] / 1.4e3, rel=1e-9)  # the grid power held all the way
+    assert slow.timeseries["current_a"].max() < car.battery.capacity_ah / 20
+    # the energy stored at the EMF is Q times the integral of E over the SOC, whatever the charger
+    assert s["stored_energy_j"] == pytest.approx(charge(car, 0.2, 0.8, parse_charger("ac:7.2")).summary["stored_energy_j"],
+                                                 rel=1e-9)
+    # the end of the constant-voltage phase is still refused with a weak charger
+    low = pack_vehicle({"ocv_soc": [0.0, 1.0], "ocv_v": [320.0, 400.0], "internal_resistance_ohm": 0.08},
+                       {"max_voltage_v": 380.0})
+    with pytest.raises(InvalidInputError, match="out of reach"):
+        charge(low, 0.1, 0.9, parse_charger("ac:1.4"))
+
+
 def test_bad_charges():
     bolt = load_vehicle("chevrolet_bolt_2017")
     with pytest.raises(InvalidInputError, match="must be above --from 0.9"):

@@ -185,6 +185,10 @@ def _limits(vehicle: Vehicle, charger: Charger):
         "dc_charger_efficiency": c.dc_charger_efficiency}, tuple(curve_soc)
 
 
+#: Limit code of the constant-voltage phase in :func:`_current` (0 power, 1 current).
+_VOLTAGE = 2
+
+
 def _current(vehicle, soc, p_limit, i_max, v_max):
     """(current, limit code) at each SOC: the smallest of the power, current and voltage limits."""
     b = vehicle.battery
@@ -251,7 +255,10 @@ def charge(vehicle: Vehicle, soc_from: float, soc_to: float, charger: Charger) -
     codes = _current(vehicle, grid, p_limit, i_max, v_max)[1]
     grid = np.unique(np.concatenate([grid, _refine_switches(vehicle, grid, codes, p_limit, i_max, v_max)]))
     current, codes, emf, res = _current(vehicle, grid, p_limit, i_max, v_max)
-    if current[-1] < i_term * (1.0 - 1e-9):  # (rounding: the default limit gives exactly C/20 at SOC 1)
+    # C/20 ends the constant-voltage phase only: a weak charger's constant power below C/20 (a 1.4 kW
+    # Level 1 supply into a 60 kWh pack gives 3.4 A) still charges (it was refused). The tolerance:
+    # the default limit gives exactly C/20 at SOC 1.
+    if codes[-1] == _VOLTAGE and current[-1] < i_term * (1.0 - 1e-9):
         reach = _reachable_soc(vehicle, s0, s1, p_limit, i_max, v_max, i_term)
         raise InvalidInputError(
             f"SOC {s1:g} is out of reach: at the voltage limit {v_max:.5g} V the current falls below C/{TERMINATION_HOURS:g} "
@@ -329,7 +336,8 @@ def _reachable_soc(vehicle, s0, s1, p_limit, i_max, v_max, i_term) -> float:
     lo, hi = s0, s1
     for _ in range(_BISECTIONS):
         mid = 0.5 * (lo + hi)
-        if _current(vehicle, np.array([mid]), p_limit, i_max, v_max)[0][0] >= i_term:
+        current, code = _current(vehicle, np.array([mid]), p_limit, i_max, v_max)[:2]
+        if code[0] != _VOLTAGE or current[0] >= i_term:
             lo = mid
         else:
             hi = mid
