@@ -587,6 +587,8 @@ def test_csv_missing_or_unreadable(tmp_path):
         ("time_s;speed_kmh\n0;0\n1;1.5\n", ["is separated by semicolons (';'), not commas"]),
         ("time_s;speed_kmh\n0;0\n1;1,5\n", ["is separated by semicolons (';'), not commas"]),  # decimal comma
         ("\ufefftime_s\tspeed_kmh\n0\t0\n1\t1\n", ["is separated by tabs ('\\t'), not commas"]),
+        ("# logger v2\n# car: bolt\ntime_s,speed_kmh\n0,0\n1,1\n", ["starts with a comment line ('# logger v2')",
+                                                                  "remove the comment lines"]),
     ],
 )
 def test_csv_bad_content(tmp_path, text, fragments):

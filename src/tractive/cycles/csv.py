@@ -465,7 +465,11 @@ _OTHER_DELIMITERS = {";": "semicolons", "\t": "tabs", "|": "vertical bars"}
 
 
 def _delimiter_error(header: str, label: str) -> InvalidInputError | None:
-    """The error for a header separated by something other than commas (a spreadsheet's ';' export), else None."""
+    """The error for a header separated by something other than commas (a spreadsheet's ';' export),
+    or for a comment line in its place (a logger's notes above the header), else None."""
+    if header.lstrip().startswith("#"):
+        return InvalidInputError(f"{label} starts with a comment line ({printable(header.strip(), 60)!r}): the first "
+                                 "line must be the header (time_s,speed_kmh,...); remove the comment lines")
     if "," in header:
         return None
     for sep, name in _OTHER_DELIMITERS.items():
