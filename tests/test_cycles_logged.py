@@ -340,6 +340,12 @@ def test_read_gpx_speed_elevation_and_temperature(tmp_path):
         read_gpx(p)
 
 
+def test_a_gpx_folder_is_not_called_a_csv_file(tmp_path):
+    (tmp_path / "ride.gpx").mkdir()
+    with pytest.raises(InvalidInputError, match="GPX file '.*ride.gpx' is a directory, not a GPX file"):
+        read_gpx(tmp_path / "ride.gpx")
+
+
 def test_gpx_missing_elevation_names_the_point(tmp_path):
     text = gpx_text().replace("<ele>501.000</ele>", "", 1)  # point 3 (i = 2) loses its elevation
     p = tmp_path / "ride.gpx"

@@ -705,7 +705,7 @@ def _check_input_file(p: Path, label: str) -> None:
         if not p.exists():
             raise InvalidInputError(f"{label} not found")
         if p.is_dir():
-            raise InvalidInputError(f"{label} is a directory, not a CSV file")
+            raise InvalidInputError(f"{label} is a directory, not a {'GPX' if label.startswith('GPX') else 'CSV'} file")
     except OSError as exc:  # a name too long for the system, ...
         raise os_error(exc, "read", p) from None
     if (kind := special_file_kind(p)) is not None:  # a device, or a named pipe whose reading would wait
