@@ -237,6 +237,9 @@ PAPER_VEHICLE_FILE = Path(__file__).resolve().parents[1] / "src" / "tractive" / 
 @pytest.mark.parametrize("edit, message", [
     (("time_s = [0, 20, 50, 85, 100]", "time_s = [0, 50, 20, 85, 100]"), "unsorted breakpoint at index 2"),
     (("time_s = [0, 20, 50, 85, 100]", "time_s = [0, 20, 20, 85, 100]"), "duplicate breakpoint at index 2"),
+    (("time_s = [0, 10, 20, 40, 55, 80, 100]", "time_s = [200, 210, 220, 240, 255, 280, 300]"),
+     "[speed_table] spans 0 to 100 s and [torque_table] 200 to 300 s; give both over the same times"),
+    (("time_s = [0, 10, 20, 40, 55, 80, 100]", "time_s = [50, 60, 70, 80, 90, 95, 100]"), "[torque_table] 50 to 100 s"),
     (("speed_rpm = [0, 2000, 5000, 1000, 2000]", "speed_rpm = [0, nan, 5000, 1000, 2000]"), "non-finite value"),
     (('vehicle = "mercedes_c_class_paper"', 'vehicle = "chevrolet_bolt_2017"'), "needs motor.type = 'pmdc'"),
     (('vehicle = "mercedes_c_class_paper"', 'vehicle = "mercedes_c_class_papr"'), "nearest preset: 'mercedes_c_class_paper'"),

@@ -180,11 +180,16 @@ def scenario_from_dict(data: dict, *, where: str = "scenario", base_dir=".") -> 
     if not isinstance(name, str) or not name:
         raise InvalidInputError("scenario name must be a non-empty string")
     step = check_scalar("time_step_s", data.get("time_step_s", 0.01), "s", gt=0.0)
+    speed = _table_from(data, "speed_table", "speed_rpm", "motor speed", "rpm")
+    torque = _table_from(data, "torque_table", "torque_n_m", "motor torque", "N m")
+    if (speed.start_s, speed.end_s) != (torque.start_s, torque.end_s):  # else cut to their overlap, unsaid
+        raise InvalidInputError(f"[speed_table] spans {speed.start_s:g} to {speed.end_s:g} s and [torque_table] "
+                                f"{torque.start_s:g} to {torque.end_s:g} s; give both over the same times")
     return Scenario(
         name=name,
         description=str(data.get("description", "")),
-        speed_table_rpm=_table_from(data, "speed_table", "speed_rpm", "motor speed", "rpm"),
-        torque_table_n_m=_table_from(data, "torque_table", "torque_n_m", "motor torque", "N m"),
+        speed_table_rpm=speed,
+        torque_table_n_m=torque,
         vehicle=vehicle,
         time_step_s=step,
     )
