@@ -104,6 +104,18 @@ def test_mpge_conversion():
         kwh_per_100mi_to_mpge(0.0)
 
 
+def test_a_car_that_cannot_follow_a_label_cycle_is_told_so_without_an_option_label_lacks(capsys):
+    from tractive.cli.main import main
+    from tractive.errors import InfeasibleDemandError
+
+    weak = load_vehicle("chevrolet_bolt_2017").replace(**{"motor.max_power_w": 5000.0})
+    with pytest.raises(InfeasibleDemandError, match="cannot drive udds as the label test does: .*motor power exceeded"):
+        label_figures(weak, performance=False)
+    assert main(["label", "--vehicle", "chevrolet_bolt_2017", "--set", "motor.max_power_w=5000"]) == 3
+    err = capsys.readouterr().err
+    assert "a label needs the trace followed throughout" in err and "on-limit" not in err and err.count("\n") == 1
+
+
 def test_every_preset_has_a_label():
     for name in list_presets():
         label = label_figures(load_vehicle(name), performance=False)
