@@ -370,8 +370,9 @@ on_limit = "error"
 """  # (on US06 the Bolt's grip holds it at t = 50 s: a trace miss at full power too)
     spec = spec_of(tmp_path, text)
     out = tmp_path / "out"
-    with pytest.raises(InfeasibleDemandError, match="^variant 1 on hwfet: "):
+    with pytest.raises(InfeasibleDemandError, match="^variant 1 on hwfet: .*Set on_limit = \"continue\" in the spec") as err:
         run_sweep(spec, out, progress=False, workers=1)
+    assert "--on-limit" not in str(err.value)  # an option the sweep command does not have
     assert sorted(p.name for p in out.glob("part-*")) == ["part-00000.parquet"]
     relaxed = spec_of(tmp_path, text.replace('"error"', '"continue"'))
     with pytest.raises(InvalidInputError, match="on_limit differ"):

@@ -681,7 +681,12 @@ def _compute_chunk(vehicle, cycles, variations: dict, start: int, on_limit: str)
         table = simulate_batch(vehicle, list(cycles), variations, on_limit=on_limit,
                                chunk_size=max(1, max(np.size(v) for v in variations.values()))).table
     except InfeasibleDemandError as exc:  # number the variant within the sweep, not within the chunk
+        from tractive.chain.simulate import ON_LIMIT_ADVICE
+
         message = re.sub(r"^variant (\d+) on", lambda m: f"variant {int(m.group(1)) + start} on", str(exc))
+        if message.endswith(ON_LIMIT_ADVICE):  # the spec's key, not an option the sweep command lacks
+            message = (message.removesuffix(ON_LIMIT_ADVICE) + '. Set on_limit = "continue" in the spec to run such '
+                       "variants at the achievable speed (their rows say so)")
         raise InfeasibleDemandError(message) from None
     table["variant"] = table["variant"].to_numpy() + start
     cols = ["variant", "cycle", *variations, *(c for c in BATCH_COLUMNS if c in table.columns and c not in variations)]
