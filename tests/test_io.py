@@ -150,3 +150,24 @@ def test_non_finite_values_are_named(tmp_path):
         jsonable({"a": {"b": [1.0, float("inf")]}})
     with pytest.raises(InvalidInputError, match="x.csv: v is not finite at row 2"):
         check_finite_table(pd.DataFrame({"v": [1.0, 2.0, np.nan], "s": ["a", "b", "c"]}), "x.csv")
+
+
+def test_check_report_file(tmp_path, monkeypatch):
+    from tractive._files import check_report_file
+
+    report = tmp_path / "r.html"
+    check_report_file(report, overwrite=False)  # a new file in a writable folder
+    report.write_text("mine")
+    with pytest.raises(InvalidInputError, match="exists; pass --force"):
+        check_report_file(report, overwrite=False)
+    check_report_file(report, overwrite=True)
+    with pytest.raises(InvalidInputError, match="is one of the run's inputs"):
+        check_report_file(report, overwrite=True, inputs=[str(report)])
+    out = tmp_path / "run"
+    with pytest.raises(InvalidInputError, match="would replace a file of the result in"):
+        check_report_file(out / "summary.json", overwrite=True, out_dirs=[out])
+    check_report_file(out / "report.html", overwrite=True, out_dirs=[out])
+    check_report_file(tmp_path / "summary.json", overwrite=True, out_dirs=[out])  # not in the result folder
+    monkeypatch.setattr(os, "access", lambda path, mode: False)
+    with pytest.raises(InvalidInputError, match="is not writable"):
+        check_report_file(tmp_path / "new.html", overwrite=False)

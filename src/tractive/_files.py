@@ -165,6 +165,9 @@ def check_report_file(path, *, overwrite: bool, inputs=(), out_dirs=(), option: 
     check_replaceable(path, overwrite=overwrite)
     check_not_inputs([path], inputs, option=option)
     p = Path(os.fspath(path))
+    folder = p.parent
+    if folder.is_dir() and not os.access(folder, os.W_OK | os.X_OK):  # found now, not after the run's results
+        raise InvalidInputError(f"{option} {describe_path(p)}: folder {describe_path(folder)} is not writable")
     if p.suffix.lower() not in RESULT_SUFFIXES:
         return
     for out in out_dirs:
