@@ -456,6 +456,12 @@ def test_calibrate_cli_errors(csv_runs, tmp_path):
     with pytest.raises(InvalidInputError, match="current sign is probably reversed"):
         calibrate_cli([str(csv_runs[0])], "chevrolet_bolt_2017", out, "discharge-positive", False, False)
     assert not (tmp_path / "fitted.toml").exists()
+    import os
+    from unittest import mock
+
+    with mock.patch.object(os, "access", lambda path, mode: False), \
+            pytest.raises(InvalidInputError, match="of --out is not writable"):  # before the fit
+        calibrate_cli([str(csv_runs[0])], "chevrolet_bolt_2017", out, "discharge-negative", False, False)
 
 
 def test_calibrate_command_line(true_vehicle, csv_runs, tmp_path, capsys):

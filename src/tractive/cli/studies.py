@@ -107,6 +107,8 @@ def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", 
         check_replaceable(out_path, overwrite=force)
         if not out_path.parent.exists():
             raise InvalidInputError(f"folder {describe_path(out_path.parent)} of --out does not exist")
+        if not os.access(out_path.parent, os.W_OK | os.X_OK):  # found before the fit, not after it
+            raise InvalidInputError(f"folder {describe_path(out_path.parent)} of --out is not writable")
     except OSError as exc:
         raise os_error(exc, "write", out_path) from None
     check_not_inputs([out_path], [*measured_paths, *([base] if not isinstance(base, Vehicle) else [])])
