@@ -587,12 +587,20 @@ def test_csv_missing_or_unreadable(tmp_path):
         ("time_s;speed_kmh\n0;0\n1;1.5\n", ["is separated by semicolons (';'), not commas"]),
         ("time_s;speed_kmh\n0;0\n1;1,5\n", ["is separated by semicolons (';'), not commas"]),  # decimal comma
         ("\ufefftime_s\tspeed_kmh\n0\t0\n1\t1\n", ["is separated by tabs ('\\t'), not commas"]),
+        ("time_s [s],speed [km/h]\n0,0\n1,1\n", ["column(s) 'time_s [s]', 'speed [km/h]' give their unit in brackets",
+                                                  "time_s, and speed_m_per_s or speed_mps or speed_kmh"]),
+        ("time_s,speed (km/h)\n0,0\n1,1\n", ["column(s) 'speed (km/h)' give their unit in brackets"]),
         ("# logger v2\n# car: bolt\ntime_s,speed_kmh\n0,0\n1,1\n", ["starts with a comment line ('# logger v2')",
                                                                   "remove the comment lines"]),
     ],
 )
 def test_csv_bad_content(tmp_path, text, fragments):
     assert_csv_error(write_text(tmp_path, text), *fragments)
+
+
+def test_an_extra_column_with_a_unit_in_brackets_is_still_ignored(tmp_path):
+    c = read_cycle_csv(write_text(tmp_path, "time_s,speed_kmh,notes (free text)\n0,0,a\n1,36,b\n"))
+    np.testing.assert_array_equal(c.speed_m_per_s, [0.0, 10.0])
 
 
 def test_a_grade_column_up_to_45_degrees_loads(tmp_path):

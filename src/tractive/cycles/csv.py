@@ -462,6 +462,8 @@ def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.nda
 
 
 _OTHER_DELIMITERS = {";": "semicolons", "\t": "tabs", "|": "vertical bars"}
+#: A column name with a unit in brackets, 'speed [km/h]' or 'time (s)'.
+_BRACKETED_UNIT = re.compile(r".*\S\s*(\[[^\]]*\]|\([^)]*\))")
 
 
 def _delimiter_error(header: str, label: str) -> InvalidInputError | None:
@@ -546,6 +548,14 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
             raise InvalidInputError(f"{label}: column '{m.group(1)}' appears more than once")
     found = printable(", ".join(str(c) for c in frame.columns), 300)
 
+    with_units = [str(c) for c in frame.columns if _BRACKETED_UNIT.fullmatch(str(c).strip())]
+    no_speed = not any(c in columns for c in SPEED_COLUMNS) and not (LATITUDE_COLUMN in columns
+                                                                     and LONGITUDE_COLUMN in columns)
+    if with_units and (TIME_COLUMN not in columns or no_speed):
+        shown = ", ".join(f"'{printable(c, 40)}'" for c in with_units[:4])
+        raise InvalidInputError(
+            f"{label}: column(s) {shown} give their unit in brackets; tractive's column names hold the unit "
+            f"themselves: {TIME_COLUMN}, and {' or '.join(SPEED_COLUMNS)} (see docs/cycles.md); rename them")
     if TIME_COLUMN not in columns:
         raise InvalidInputError(
             f"{label} has no time column '{TIME_COLUMN}'{suggest(TIME_COLUMN, columns)} (columns found: {found})"
@@ -1003,6 +1013,12 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
     for col in MEASURED_COLUMNS:
         if f"{col}.1" in columns:  # pandas renames a repeated header 'x' to 'x.1'
             raise InvalidInputError(f"{label}: column '{col}' appears more than once")
+        with_units = [str(c) for c in frame.columns if _BRACKETED_UNIT.fullmatch(str(c).strip())]
+        if col not in columns and with_units:
+            raise InvalidInputError(
+                f"{label} has no column '{col}': column(s) {', '.join(repr(printable(c, 40)) for c in with_units[:4])} "
+                f"give their unit in brackets; tractive's column names hold the unit themselves: {TIME_COLUMN}, a speed "
+                f"column ({' or '.join(SPEED_COLUMNS)}), {', '.join(MEASURED_COLUMNS)}; rename them")
         if col not in columns:
             raise InvalidInputError(f"{label} has no column '{col}'{printable(suggest(col, columns))} (columns found: "
                                     f"{found}); a measured run needs time_s, a speed column and "
