@@ -336,6 +336,17 @@ def test_grade_smoothing_is_checked_for_a_cycle_without_elevation_too(cycle, cap
     assert "grade_smoothing_m (--grade-smoothing-m) = -5 m is out of range; allowed: 0 to 100000 m" in err and err.count("\n") == 1
 
 
+def test_set_of_a_whole_table_the_vehicle_has_is_refused(capsys):
+    argv = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--json"]
+    # it would have reset regen.fade_speed_m_per_s (and every other key of [regen]) to its default, unsaid
+    assert main(argv + ["--set", "regen={max_fraction=0.5}"]) == 2
+    err = capsys.readouterr().err
+    assert "would replace the vehicle's whole [regen] table" in err and "--set regen.KEY=VALUE" in err
+    # a table the vehicle lacks is added (an empty one takes the documented defaults)
+    assert main(argv + ["--set", "cabin={}", "--set", "hvac={heater=\"heat_pump\"}"]) == 0
+    assert json.loads(capsys.readouterr().out)["hvac_energy_j"] >= 0.0
+
+
 def test_set_of_one_key_twice_with_two_values_is_refused(capsys):
     argv = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--json"]
     assert main(argv + ["--set", "body.mass_kg=1800", "--set", "body.mass_kg = 1900"]) == 2

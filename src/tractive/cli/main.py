@@ -184,6 +184,9 @@ def apply_settings(vehicle, settings):
             value = text.strip()  # a bare word: a string (as name=My car)
         if key in changes and changes[key] != value:
             raise InvalidInputError(f"--set {key} is given twice ({changes[key]!r} and {value!r}); give it once")
+        if isinstance(value, dict) and "." not in key and getattr(vehicle, key, None) is not None:
+            raise InvalidInputError(f"--set {key}={{...}} would replace the vehicle's whole [{key}] table, its other keys "
+                                    f"taking their defaults; set keys one by one (--set {key}.KEY=VALUE)")
         changes[key] = value
     if not changes:
         return vehicle
