@@ -62,7 +62,24 @@ def test_refuses_to_overwrite_without_force(paper_dir, capsys):
     err = capsys.readouterr().err
     assert "already holds" in err and "--force" in err and "Traceback" not in err
     assert (paper_dir / "summary.json").stat().st_mtime_ns == before
-    assert main(["paper", "--no-figures", "--force", "--out", str(paper_dir)]) == 0
+    assert main(["paper", "--force", "--out", str(paper_dir)]) == 0
+
+
+def test_force_does_not_leave_an_earlier_result_s_files_beside_a_new_one(tmp_path, capsys):
+    out = tmp_path / "run"
+    bolt = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--out", str(out)]
+    leaf = ["simulate", "--vehicle", "nissan_leaf_24kwh_2016", "--cycle", "hwfet", "--out", str(out), "--force"]
+    assert main(bolt + ["--format", "parquet"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    # the Bolt's timeseries.parquet would stay beside the Leaf's summary (and `tractive report` read it),
+    # and its figures beside a run without figures
+    for extra, stale in (([], "timeseries.parquet"), (["--no-figures", "--format", "parquet"], "speed.png")):
+        assert main(leaf + extra) == 2
+        err = capsys.readouterr().err
+        assert f"holds {stale}" in err and "of an earlier result" in err and err.count("\n") == 1, err
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert main(leaf + ["--format", "parquet"]) == 0  # the same files: replaced
+    assert json.loads((out / "summary.json").read_text())["vehicle"] == "2016 Nissan Leaf 24 kWh"
 
 
 def test_json_output(capsys):

@@ -7,11 +7,12 @@ result or none of it, and a second run saving into the same folder at the same t
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pandas as pd
 
-from tractive._files import atomic_write, check_finite_table, jsonable, output_set, write_json
+from tractive._files import atomic_write, check_finite_table, describe_path, jsonable, output_set, write_json
 from tractive.errors import InvalidInputError
 from tractive.output.figures.paper import figure_names
 
@@ -60,6 +61,14 @@ def save_result(result, out_dir, *, overwrite: bool = False, figures: bool = Tru
     series = "timeseries.parquet" if fmt == "parquet" else "timeseries.csv"
     files = [n if n != "timeseries.csv" else series for n in RESULT_FILES]
     names = files + (figure_names(result) if figures else [])
+    # files of an earlier result that this one would not replace (the other time-series format, the
+    # figures with figures=False): the folder would mix two runs, and a report read the stale series
+    others = [n for n in (*RESULT_FILES, "timeseries.parquet", *figure_names(result)) if n not in names]
+    stale = [n for n in others if os.path.lexists(os.path.join(os.fspath(out_dir), n))]
+    if stale:
+        raise InvalidInputError(f"{describe_path(out_dir)} holds {', '.join(stale)} of an earlier result, which this "
+                                "run would not replace (another --format, or --no-figures); remove them or choose "
+                                "another folder")
     # every number checked before anything is written
     jsonable(result.summary, "summary")
     jsonable(result.parameters, "parameters")
