@@ -825,10 +825,8 @@ def check_cycle(cycle: Any, data: bytes) -> None:
             break
     for name in ("grade", "grade_rad", "elevation_m"):
         cells = _column(header, body, name)
-        if cells is not None:  # a blank altitude over a short gap is filled, and said (read_cycle_csv)
-            filled = name == "elevation_m" and f"missing value(s) of '{name}'" in cycle.source
-            _expect(all(PLAIN_NUMBER.fullmatch(c) or (filled and not c.strip()) for c in cells),
-                    f"{name}: a cell is not a plain number")
+        if cells is not None:
+            _expect(all(PLAIN_NUMBER.fullmatch(c) for c in cells), f"{name}: a cell is not a plain number")
             if name == "grade_rad":
                 _check_numbers_match(cells, g, 1.0, name)
             if name == "grade":
