@@ -61,11 +61,15 @@ def vehicles(draw, bases=BASES) -> Vehicle:
     else:
         road = {"body.drag_coefficient": draw(between(0.15, 0.6)), "body.frontal_area_m2": draw(between(1.5, 3.5)),
                 "body.rolling_resistance_coefficient": draw(between(0.004, 0.02))}
+    if base.transmission.gear_ratio is not None:  # one reduction (a gearbox preset, the Taycan's, keeps its gears)
+        gears = {"transmission.gear_ratio": base.transmission.gear_ratio * draw(between(0.7, 1.3)),
+                 "transmission.efficiency": draw(between(0.85, 1.0))}
+    else:
+        gears = {}
     changes = {
         "body.mass_kg": draw(between(800.0, 3000.0)),
         **road,
-        "transmission.gear_ratio": base.transmission.gear_ratio * draw(between(0.7, 1.3)),
-        "transmission.efficiency": draw(between(0.85, 1.0)),
+        **gears,
         "motor.efficiency_scale": draw(between(0.85, min(1.0, 1.0 / peak))),
         "auxiliary.power_w": draw(between(0.0, 3000.0)),
         "regen.max_fraction": draw(between(0.0, 1.0)),
