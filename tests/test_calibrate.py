@@ -354,6 +354,8 @@ GOOD = "time_s,speed_kmh,battery_voltage_v,battery_current_a\n0,0,390,0.1\n1,3.6
     ("time_s,speed_kmh,battery_voltage_v,battery_current_a,battery_current_a\n0,0,390,1,1\n1,3.6,389,2,2\n",
      "column 'battery_current_a' appears more than once"),
     ("", "is empty"),
+    ("time_s;speed_kmh;battery_voltage_v;battery_current_a\n0;0;390;1\n1;3.6;389;2\n",
+     r"has no column 'battery_voltage_v' .*; the header is separated by ';': the reader expects commas"),
     ("time [s],speed [km/h],voltage [V],current [A]\n0,0,390,1\n1,3.6,389,2\n",
      r"no column 'battery_voltage_v': column\(s\) 'time \[s\]', .* give their unit in brackets"),
     (GOOD.replace("389.5,10", "1e300,1e10"), r"battery power V \* I overflows at row 2 \(line 3\)"),

@@ -584,9 +584,9 @@ def test_csv_missing_or_unreadable(tmp_path):
         ("time_s,speed_kmh,time_s\n0,0,0\n1,1,1\n", ["column 'time_s' appears more than once"]),
         ("time_s,speed_kmh,TIME_S\n0,0,0\n1,1,1\n", ["column 'time_s' appears more than once"]),
         ("time_s,speed_kmh\n0,0\n\n1,x\n", ["non-numeric value 'x'", "row 3 (line 4)"]),
-        ("time_s;speed_kmh\n0;0\n1;1.5\n", ["is separated by semicolons (';'), not commas"]),
-        ("time_s;speed_kmh\n0;0\n1;1,5\n", ["is separated by semicolons (';'), not commas"]),  # decimal comma
-        ("\ufefftime_s\tspeed_kmh\n0\t0\n1\t1\n", ["is separated by tabs ('\\t'), not commas"]),
+        ("time_s;speed_kmh\n0;0\n1;1.5\n", ["the header is separated by ';': the reader expects commas"]),
+        ("time_s;speed_kmh\n0;0\n1;1,5\n", ["cannot be read as CSV: the header is separated by ';'"]),  # decimal comma
+        ("\ufefftime_s\tspeed_kmh\n0\t0\n1\t1\n", ["the header is separated by '\\t'"]),
         ("time_s [s],speed [km/h]\n0,0\n1,1\n", ["column(s) 'time_s [s]', 'speed [km/h]' give their unit in brackets",
                                                   "time_s, and speed_m_per_s or speed_mps or speed_kmh"]),
         ("time_s,speed (km/h)\n0,0\n1,1\n", ["column(s) 'speed (km/h)' give their unit in brackets"]),

@@ -474,11 +474,11 @@ def _delimiter_error(header: str, label: str) -> InvalidInputError | None:
                                  "line must be the header (time_s,speed_kmh,...); remove the comment lines")
     if "," in header:
         return None
-    for sep, name in _OTHER_DELIMITERS.items():
+    for sep in _OTHER_DELIMITERS:
         if sep in header:
             return InvalidInputError(
-                f"{label} is separated by {name} ({sep!r}), not commas: tractive reads comma-separated files with a "
-                "decimal point (time_s,speed_kmh then 0,12.5); save it as such")
+                f"{label} cannot be read as CSV: the header is separated by {sep!r}: the reader expects commas (and a "
+                "decimal point: time_s,speed_kmh then 0,12.5)")
     return None
 
 
@@ -509,8 +509,8 @@ def _read_table(source: Any, label: str) -> pd.DataFrame:
         if isinstance(source, (str, os.PathLike)) and (hint := _delimiter_error(_first_line(source), label)):
             raise hint from exc
         raise InvalidInputError(f"{label} cannot be read as CSV: {_one_line(exc)}") from exc
-    if len(frame.columns) == 1 and (hint := _delimiter_error(str(frame.columns[0]), label)):
-        raise hint
+    if len(frame.columns) == 1 and str(frame.columns[0]).lstrip().startswith("#"):
+        raise _delimiter_error(str(frame.columns[0]), label)
     if len(frame.columns) == 0:
         raise InvalidInputError(
             f"{label} is empty (or its first line is blank): expected a CSV header line with column '{TIME_COLUMN}'"
@@ -557,8 +557,10 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
             f"{label}: column(s) {shown} give their unit in brackets; tractive's column names hold the unit "
             f"themselves: {TIME_COLUMN}, and {' or '.join(SPEED_COLUMNS)} (see docs/cycles.md); rename them")
     if TIME_COLUMN not in columns:
+        sep = next((c for c in ";\t|" if len(columns) == 1 and TIME_COLUMN in next(iter(columns)).split(c)), None)
+        hint = f"; the header is separated by {sep!r}: the reader expects commas" if sep else ""
         raise InvalidInputError(
-            f"{label} has no time column '{TIME_COLUMN}'{suggest(TIME_COLUMN, columns)} (columns found: {found})"
+            f"{label} has no time column '{TIME_COLUMN}'{suggest(TIME_COLUMN, columns)} (columns found: {found}){hint}"
         )
     positions = [c for c in (LATITUDE_COLUMN, LONGITUDE_COLUMN) if c in columns]
     if len(positions) == 1:
@@ -1019,6 +1021,10 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
                 f"{label} has no column '{col}': column(s) {', '.join(repr(printable(c, 40)) for c in with_units[:4])} "
                 f"give their unit in brackets; tractive's column names hold the unit themselves: {TIME_COLUMN}, a speed "
                 f"column ({' or '.join(SPEED_COLUMNS)}), {', '.join(MEASURED_COLUMNS)}; rename them")
+        sep = next((c for c in ";\t|" if len(columns) == 1 and col in next(iter(columns)).split(c)), None)
+        if col not in columns and sep:
+            raise InvalidInputError(f"{label} has no column '{col}' (columns found: {found}); the header is separated by "
+                                    f"{sep!r}: the reader expects commas")
         if col not in columns:
             raise InvalidInputError(f"{label} has no column '{col}'{printable(suggest(col, columns))} (columns found: "
                                     f"{found}); a measured run needs time_s, a speed column and "
