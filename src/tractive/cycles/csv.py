@@ -541,13 +541,6 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
         if key in columns:
             raise InvalidInputError(f"{label}: column '{printable(key)}' appears more than once")
         columns[key] = col
-    known = (TIME_COLUMN, *_TRACE_COLUMNS)
-    for key in columns:
-        m = re.fullmatch(r"(.+)\.\d+", key)  # pandas renames a repeated header 'x' to 'x.1'
-        if m and m.group(1) in known and m.group(1) in columns:
-            raise InvalidInputError(f"{label}: column '{m.group(1)}' appears more than once")
-    found = printable(", ".join(str(c) for c in frame.columns), 300)
-
     with_units = [str(c) for c in frame.columns if _BRACKETED_UNIT.fullmatch(str(c).strip())]
     no_speed = not any(c in columns for c in SPEED_COLUMNS) and not (LATITUDE_COLUMN in columns
                                                                      and LONGITUDE_COLUMN in columns)
@@ -556,6 +549,13 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
         raise InvalidInputError(
             f"{label}: column(s) {shown} give their unit in brackets; tractive's column names hold the unit "
             f"themselves: {TIME_COLUMN}, and {' or '.join(SPEED_COLUMNS)} (see docs/cycles.md); rename them")
+    known = (TIME_COLUMN, *_TRACE_COLUMNS)
+    for key in columns:
+        m = re.fullmatch(r"(.+)\.\d+", key)  # pandas renames a repeated header 'x' to 'x.1'
+        if m and m.group(1) in known and m.group(1) in columns:
+            raise InvalidInputError(f"{label}: column '{m.group(1)}' appears more than once")
+    found = printable(", ".join(str(c) for c in frame.columns), 300)
+
     if TIME_COLUMN not in columns:
         sep = next((c for c in ";\t|" if len(columns) == 1 and TIME_COLUMN in next(iter(columns)).split(c)), None)
         hint = f"; the header is separated by {sep!r}: the reader expects commas" if sep else ""
