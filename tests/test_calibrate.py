@@ -10,6 +10,7 @@ never read here; see scripts/calibrate_measured.py.)
 """
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -353,6 +354,10 @@ GOOD = "time_s,speed_kmh,battery_voltage_v,battery_current_a\n0,0,390,0.1\n1,3.6
     ("time_s,speed_kmh,battery_voltage_v,battery_current_a,battery_current_a\n0,0,390,1,1\n1,3.6,389,2,2\n",
      "column 'battery_current_a' appears more than once"),
     ("", "is empty"),
+    ("time_s;speed_kmh;battery_voltage_v;battery_current_a\n0;0;390;1\n1;3.6;389;2\n",
+     r"has no column 'battery_voltage_v' .*; the header is separated by ';': the reader expects commas"),
+    ("time [s],speed [km/h],voltage [V],current [A]\n0,0,390,1\n1,3.6,389,2\n",
+     r"no column 'battery_voltage_v': column\(s\) 'time \[s\]', .* give their unit in brackets"),
     (GOOD.replace("389.5,10", "1e300,1e10"), r"battery power V \* I overflows at row 2 \(line 3\)"),
     ('time_s,speed_kmh,"battery\nvolts",battery_current_a\n0,0,390,1\n1,3.6,389,2\n',
      r"no column 'battery_voltage_v'.*columns found: time_s, speed_kmh, battery\\nvolts, battery_current_a"),
@@ -455,6 +460,12 @@ def test_calibrate_cli_errors(csv_runs, tmp_path):
     with pytest.raises(InvalidInputError, match="current sign is probably reversed"):
         calibrate_cli([str(csv_runs[0])], "chevrolet_bolt_2017", out, "discharge-positive", False, False)
     assert not (tmp_path / "fitted.toml").exists()
+    import os
+    from unittest import mock
+
+    with mock.patch.object(os, "access", lambda path, mode: False), \
+            pytest.raises(InvalidInputError, match="of --out is not writable"):  # before the fit
+        calibrate_cli([str(csv_runs[0])], "chevrolet_bolt_2017", out, "discharge-negative", False, False)
 
 
 def test_calibrate_command_line(true_vehicle, csv_runs, tmp_path, capsys):
@@ -526,6 +537,13 @@ def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, c
     # the files count discharge as negative: read the other way, the sign is caught
     assert main(["validate", "--vehicle", str(vehicle_file), "--measured", str(csv_runs[0])]) == 2
     assert "current sign is probably reversed" in capsys.readouterr().err
+    # and a file that counts discharge as positive, read as negative: the hint is the other convention,
+    # not the one given (it said "use --current-sign discharge-negative")
+    us06 = Path(__file__).resolve().parents[1] / "examples" / "measured" / "us06.csv"
+    assert main(["validate", "--vehicle", "tesla_model_3_rwd_2022", "--measured", str(us06),
+                 "--current-sign", "discharge-negative"]) == 2
+    err = capsys.readouterr().err
+    assert "read the file with the other sign convention" in err and err.count("\n") == 1
     # half of the pair is an error that says what is missing
     assert main(["validate", "--vehicle", str(vehicle_file)]) == 2
     assert "--measured" in capsys.readouterr().err
@@ -533,7 +551,7 @@ def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, c
     assert "--vehicle" in capsys.readouterr().err
     # options of the measured check are refused for the preset validation rather than ignored
     assert main(["validate", "--repair"]) == 2
-    assert "--repair apply to measured runs only" in capsys.readouterr().err
+    assert "--repair applies to measured runs only" in capsys.readouterr().err
     # a vehicle that cannot follow a run is named, with status 2
     weak = true_vehicle.replace(**{"motor.max_power_w": 20e3}).write_toml(tmp_path / "weak.toml")
     assert main(["validate", "--vehicle", str(weak), "--current-sign", "discharge-negative",

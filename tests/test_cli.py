@@ -62,7 +62,24 @@ def test_refuses_to_overwrite_without_force(paper_dir, capsys):
     err = capsys.readouterr().err
     assert "already holds" in err and "--force" in err and "Traceback" not in err
     assert (paper_dir / "summary.json").stat().st_mtime_ns == before
-    assert main(["paper", "--no-figures", "--force", "--out", str(paper_dir)]) == 0
+    assert main(["paper", "--force", "--out", str(paper_dir)]) == 0
+
+
+def test_force_does_not_leave_an_earlier_result_s_files_beside_a_new_one(tmp_path, capsys):
+    out = tmp_path / "run"
+    bolt = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--out", str(out)]
+    leaf = ["simulate", "--vehicle", "nissan_leaf_24kwh_2016", "--cycle", "hwfet", "--out", str(out), "--force"]
+    assert main(bolt + ["--format", "parquet"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    # the Bolt's timeseries.parquet would stay beside the Leaf's summary (and `tractive report` read it),
+    # and its figures beside a run without figures
+    for extra, stale in (([], "timeseries.parquet"), (["--no-figures", "--format", "parquet"], "speed.png")):
+        assert main(leaf + extra) == 2
+        err = capsys.readouterr().err
+        assert f"holds {stale}" in err and "of an earlier result" in err and err.count("\n") == 1, err
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert main(leaf + ["--format", "parquet"]) == 0  # the same files: replaced
+    assert json.loads((out / "summary.json").read_text())["vehicle"] == "2016 Nissan Leaf 24 kWh"
 
 
 def test_json_output(capsys):
@@ -189,6 +206,21 @@ def test_simulate_bad_vehicle_file(tmp_path, capsys):
     assert "is not valid TOML" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace("[regen]", "[regn]"), "unknown key 'regn' in the file (did you mean 'regen'?)"),
+    (lambda t: t.split("\n", 1)[1], 'the file needs a name = "..."'),
+    (lambda t: t.replace("[auxiliary]\npower_w = 250.0\n", ""), "the file has no [auxiliary] table"),
+])
+def test_a_bad_vehicle_file_is_named_once(tmp_path, capsys, edit, message):
+    from tractive.vehicle.presets import load_vehicle
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text(edit(load_vehicle("chevrolet_bolt_2017").to_toml()))
+    assert main(["simulate", "--vehicle", str(bad), "--cycle", "udds"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count(str(bad)) == 1 and err.count("\n") == 1, err
+
+
 def test_range_json(capsys, tmp_path):
     assert main(["range", "--vehicle", "nissan_leaf_24kwh_2016", "--cycle", "udds", "--json", "--out", str(tmp_path)]) == 0
     s = json.loads(capsys.readouterr().out)
@@ -222,6 +254,9 @@ PAPER_VEHICLE_FILE = Path(__file__).resolve().parents[1] / "src" / "tractive" / 
 @pytest.mark.parametrize("edit, message", [
     (("time_s = [0, 20, 50, 85, 100]", "time_s = [0, 50, 20, 85, 100]"), "unsorted breakpoint at index 2"),
     (("time_s = [0, 20, 50, 85, 100]", "time_s = [0, 20, 20, 85, 100]"), "duplicate breakpoint at index 2"),
+    (("time_s = [0, 10, 20, 40, 55, 80, 100]", "time_s = [200, 210, 220, 240, 255, 280, 300]"),
+     "[speed_table] spans 0 to 100 s and [torque_table] 200 to 300 s; give both over the same times"),
+    (("time_s = [0, 10, 20, 40, 55, 80, 100]", "time_s = [50, 60, 70, 80, 90, 95, 100]"), "[torque_table] 50 to 100 s"),
     (("speed_rpm = [0, 2000, 5000, 1000, 2000]", "speed_rpm = [0, nan, 5000, 1000, 2000]"), "non-finite value"),
     (('vehicle = "mercedes_c_class_paper"', 'vehicle = "chevrolet_bolt_2017"'), "needs motor.type = 'pmdc'"),
     (('vehicle = "mercedes_c_class_paper"', 'vehicle = "mercedes_c_class_papr"'), "nearest preset: 'mercedes_c_class_paper'"),
@@ -303,11 +338,38 @@ def test_set_changes_a_parameter_as_the_file_would(capsys):
     ("bodi.mass_kg=1", "unknown section 'bodi'"),
     ("body.mass_kg=[1, 2", "is not a TOML value"),
     ("motor.type=\"pmdcc\"", "motor.type = 'pmdcc' is not known"),
+    ("mass_kg=1900", "a parameter is named with its section, here 'body.mass_kg'"),
 ])
 def test_set_errors_are_one_line(setting, message, capsys):
     assert main(["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--set", setting]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("cycle", ["udds", "hwfet"])
+def test_grade_smoothing_is_checked_for_a_cycle_without_elevation_too(cycle, capsys):
+    assert main(["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", cycle, "--grade-smoothing-m", "-5"]) == 2
+    err = capsys.readouterr().err
+    assert "grade_smoothing_m (--grade-smoothing-m) = -5 m is out of range; allowed: 0 to 100000 m" in err and err.count("\n") == 1
+
+
+def test_set_of_a_whole_table_the_vehicle_has_is_refused(capsys):
+    argv = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--json"]
+    # it would have reset regen.fade_speed_m_per_s (and every other key of [regen]) to its default, unsaid
+    assert main(argv + ["--set", "regen={max_fraction=0.5}"]) == 2
+    err = capsys.readouterr().err
+    assert "would replace the vehicle's whole [regen] table" in err and "--set regen.KEY=VALUE" in err
+    # a table the vehicle lacks is added (an empty one takes the documented defaults)
+    assert main(argv + ["--set", "cabin={}", "--set", "hvac={heater=\"heat_pump\"}"]) == 0
+    assert json.loads(capsys.readouterr().out)["hvac_energy_j"] >= 0.0
+
+
+def test_set_of_one_key_twice_with_two_values_is_refused(capsys):
+    argv = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--json"]
+    assert main(argv + ["--set", "body.mass_kg=1800", "--set", "body.mass_kg = 1900"]) == 2
+    err = capsys.readouterr().err
+    assert "--set body.mass_kg is given twice (1800 and 1900); give it once" in err and err.count("\n") == 1
+    assert main(argv + ["--set", "body.mass_kg=1800", "--set", "body.mass_kg=1800.0"]) == 0  # the same value
 
 
 def test_set_on_label_performance_charge_and_range_temperature_is_the_changed_vehicle(capsys):
@@ -380,7 +442,9 @@ def test_set_on_validate_applies_to_measured_runs_only(capsys):
     base = json.loads(capsys.readouterr().out)
     assert heavy["runs"][0]["energy_simulated_j"] > base["runs"][0]["energy_simulated_j"]
     assert main(["validate", "--set", "body.mass_kg=2000"]) == 2
-    assert "--set apply to measured runs only" in capsys.readouterr().err
+    assert "--set applies to measured runs only" in capsys.readouterr().err
+    assert main(["validate", "--set", "body.mass_kg=1900", "--window", "5"]) == 2
+    assert "--window, --set apply to measured runs only: give them with" in capsys.readouterr().err
 
 
 def test_vehicle_export_round_trips_and_refuses_to_overwrite(tmp_path, capsys):
@@ -428,6 +492,51 @@ def test_html_on_the_commands_and_tractive_report(tmp_path, capsys):
     assert read_report_data(tmp_path / "paper.html")["result_type"] == "DrivetrainResult"
     assert main(["report", str(tmp_path)]) == 2
     assert "holds no saved result" in capsys.readouterr().err
+
+
+def _refused(argv, capsys, fragment):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and err.count("\n") == 1, err
+
+
+def test_html_is_checked_before_the_run_and_never_replaces_a_result_or_an_input(tmp_path, capsys):
+    cycle = tmp_path / "trip.csv"
+    cycle.write_text("time_s,speed_m_per_s\n0,0\n1,1\n2,2\n3,1\n4,0\n")
+    mine = tmp_path / "mine.html"
+    mine.write_text("mine")
+    run = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", str(cycle), "--no-figures"]
+    # an existing --html without --force: refused before anything is written into --out
+    _refused(run + ["--out", str(tmp_path / "new"), "--html", str(mine)], capsys, "exists; pass --force")
+    assert not (tmp_path / "new").exists() and mine.read_text() == "mine"
+    _refused(["range", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--out", str(tmp_path / "r"),
+              "--html", str(mine)], capsys, "exists; pass --force")
+    assert not (tmp_path / "r").exists()
+    # a file of the result, or an input, even with --force
+    assert main(run + ["--out", str(tmp_path / "run")]) == 0
+    summary = (tmp_path / "run" / "summary.json").read_text()
+    capsys.readouterr()
+    _refused(run + ["--out", str(tmp_path / "run"), "--force", "--html", str(tmp_path / "run" / "summary.json")],
+             capsys, "would replace a file of the result in")
+    _refused(run + ["--force", "--html", str(cycle)], capsys, "--html " + str(cycle) + " is one of the run's inputs")
+    _refused(["paper", "--out", str(tmp_path / "run"), "--force", "--html", str(tmp_path / "run" / "ledger.csv")],
+             capsys, "would replace a file of the result in")
+    _refused(["report", str(tmp_path / "run"), "--force", "--out", str(tmp_path / "run" / "summary.json")],
+             capsys, "would replace a file of the result in")
+    assert (tmp_path / "run" / "summary.json").read_text() == summary
+    assert cycle.read_text().startswith("time_s,")
+
+
+def test_validate_html_is_not_a_measured_run_and_is_reported_alone(tmp_path, capsys):
+    pytest.importorskip("plotly")
+    measured = tmp_path / "run.csv"
+    measured.write_text((Path(__file__).resolve().parents[1] / "examples" / "measured" / "us06.csv").read_text())
+    argv = ["validate", "--vehicle", "tesla_model_3_rwd_2022", "--measured", str(measured)]
+    _refused(argv + ["--html", str(measured), "--force"], capsys, "is one of the run's inputs")
+    assert measured.read_text().startswith("time_s,")
+    assert main(argv + ["--html", str(tmp_path / "v.html")]) == 0
+    out = capsys.readouterr().out
+    assert f"wrote report {tmp_path / 'v.html'}" in out and "None" not in out
 
 
 def test_the_compile_notice(monkeypatch, capsys):

@@ -128,6 +128,18 @@ def test_load_cycle_is_cached_and_immutable():
     assert load_cycle("udds").speed_m_per_s[10] != 99.0
 
 
+def test_a_folder_given_as_the_cycle_is_named_a_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "trips").mkdir()
+    with pytest.raises(InvalidInputError, match="drive cycle 'trips' is a folder, not a cycle CSV file"):
+        load_cycle("trips")
+    (tmp_path / "udds").mkdir()  # a folder does not hide a built-in cycle of its name
+    assert load_cycle("udds") is load_cycle(" UDDS ")
+    (tmp_path / "trip.csv").write_text("time_s,speed_kmh\n0,0\n1,1\n")
+    with pytest.raises(InvalidInputError, match="phase 'low' applies to built-in WLTC cycles, not to the file trip.csv"):
+        load_cycle("trip.csv:low")
+
+
 def test_load_cycle_unknown_name_suggests_and_lists():
     with pytest.raises(InvalidInputError) as err:
         load_cycle("wltc_clas3b")
@@ -564,15 +576,36 @@ def test_csv_missing_or_unreadable(tmp_path):
         ("time_s,speed_kmh\n0,0\n1,-3\n", ["negative speed -3", "column 'speed_kmh'", "row 2 (line 3)"]),
         ("time_s,speed_kmh,grade,elevation_m\n0,0,0,0\n1,1,0,0\n", ["more than one grade column (grade, elevation_m)"]),
         ("time_s,speed_kmh,grade_rad\n0,0,0\n1,1,1.6\n", ["grade_rad 1.6", "row 2 (line 3)", "between -pi/2 and pi/2"]),
+        ("time_s,speed_kmh,grade\n0,0,0\n1,1,5\n", ["grade 5 at row 2 (line 3) would be 500 %", "5 % is 0.05",
+                                                      "allowed: -1 to 1"]),
+        ("time_s,speed_kmh,grade\n0,0,0\n1,1,-1.5\n", ["grade -1.5 at row 2 (line 3) would be -150 %"]),
         ("time_s,speed_kmh,grade\n0,0,0\n1,1,steep\n", ["non-numeric value 'steep'", "column 'grade'"]),
         ("time_s,speed_kmh,elevation_m\n0,0,0\n1,1,\n", ["missing value in column 'elevation_m' at row 2 (line 3) cannot be filled: no value after it"]),
         ("time_s,speed_kmh,time_s\n0,0,0\n1,1,1\n", ["column 'time_s' appears more than once"]),
         ("time_s,speed_kmh,TIME_S\n0,0,0\n1,1,1\n", ["column 'time_s' appears more than once"]),
         ("time_s,speed_kmh\n0,0\n\n1,x\n", ["non-numeric value 'x'", "row 3 (line 4)"]),
+        ("time_s;speed_kmh\n0;0\n1;1.5\n", ["the header is separated by ';': the reader expects commas"]),
+        ("time_s;speed_kmh\n0;0\n1;1,5\n", ["cannot be read as CSV: the header is separated by ';'"]),  # decimal comma
+        ("\ufefftime_s\tspeed_kmh\n0\t0\n1\t1\n", ["the header is separated by '\\t'"]),
+        ("time_s [s],speed [km/h]\n0,0\n1,1\n", ["column(s) 'time_s [s]', 'speed [km/h]' give their unit in brackets",
+                                                  "time_s, and speed_m_per_s or speed_mps or speed_kmh"]),
+        ("time_s,speed (km/h)\n0,0\n1,1\n", ["column(s) 'speed (km/h)' give their unit in brackets"]),
+        ("# logger v2\n# car: bolt\ntime_s,speed_kmh\n0,0\n1,1\n", ["starts with a comment line ('# logger v2')",
+                                                                  "remove the comment lines"]),
     ],
 )
 def test_csv_bad_content(tmp_path, text, fragments):
     assert_csv_error(write_text(tmp_path, text), *fragments)
+
+
+def test_an_extra_column_with_a_unit_in_brackets_is_still_ignored(tmp_path):
+    c = read_cycle_csv(write_text(tmp_path, "time_s,speed_kmh,notes (free text)\n0,0,a\n1,36,b\n"))
+    np.testing.assert_array_equal(c.speed_m_per_s, [0.0, 10.0])
+
+
+def test_a_grade_column_up_to_45_degrees_loads(tmp_path):
+    c = read_cycle_csv(write_text(tmp_path, "time_s,speed_kmh,grade\n0,0,0.35\n1,1,-1\n"))
+    np.testing.assert_allclose(c.grade_rad, [math.atan(0.35), -math.pi / 4])
 
 
 def test_unknown_extra_columns_are_ignored_even_if_bad(tmp_path):

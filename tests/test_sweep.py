@@ -272,6 +272,11 @@ def test_bad_run_arguments(tmp_path, monkeypatch):
         run_sweep({"a": 1}, tmp_path / "out")
     with pytest.raises(InvalidInputError, match="workers must be"):
         run_sweep(spec, tmp_path / "out", workers=0)
+    monkeypatch.setattr(os, "cpu_count", lambda: 4)
+    with pytest.raises(InvalidInputError, match="workers = 1000 .* more than this machine's 4 cores; allowed: 1 to 4"):
+        run_sweep(spec, tmp_path / "out", workers=1000)  # a thousand processes, each with numba loaded
+    assert not (tmp_path / "out").exists()
+    monkeypatch.undo()
     with pytest.raises(InvalidInputError, match="scheduler must be None"):
         run_sweep(spec, tmp_path / "out", scheduler=3, progress=False)
     monkeypatch.setitem(sys.modules, "distributed", None)
@@ -365,8 +370,9 @@ on_limit = "error"
 """  # (on US06 the Bolt's grip holds it at t = 50 s: a trace miss at full power too)
     spec = spec_of(tmp_path, text)
     out = tmp_path / "out"
-    with pytest.raises(InfeasibleDemandError, match="^variant 1 on hwfet: "):
+    with pytest.raises(InfeasibleDemandError, match="^variant 1 on hwfet: .*Set on_limit = \"continue\" in the spec") as err:
         run_sweep(spec, out, progress=False, workers=1)
+    assert "--on-limit" not in str(err.value)  # an option the sweep command does not have
     assert sorted(p.name for p in out.glob("part-*")) == ["part-00000.parquet"]
     relaxed = spec_of(tmp_path, text.replace('"error"', '"continue"'))
     with pytest.raises(InvalidInputError, match="on_limit differ"):
@@ -629,3 +635,20 @@ def test_tls_scheduler_gets_the_security_options(tmp_path, monkeypatch, capsys):
     with pytest.raises(InvalidInputError, match="unknown security option 'tls_ca'"):
         run_sweep(read_sweep_spec(spec), tmp_path / "o2", scheduler="tls://h:1", security={"tls_ca": "x"},
                   progress=False)
+
+
+def test_sweep_design_out_refuses_an_existing_file_without_force(tmp_path, capsys):
+    from tractive.cli.main import main
+
+    spec = write(tmp_path, GRID)
+    out = tmp_path / "design.csv"
+    out.write_text("mine\n")
+    assert main(["sweep-design", str(spec), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "exists; pass --force" in err and err.count("\n") == 1
+    assert out.read_text() == "mine\n"
+    assert main(["sweep-design", str(spec), "--out", str(out), "--force"]) == 0
+    design = pd.read_csv(out, index_col="variant")
+    assert len(design) == read_sweep_spec(spec).n_variants
+    assert main(["sweep-design", str(spec), "--out", str(spec), "--force"]) == 2  # the spec is not an output
+    assert "is one of the run's inputs" in capsys.readouterr().err and spec.read_text() == GRID

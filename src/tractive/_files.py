@@ -63,7 +63,8 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
 __all__ = ["describe_path", "prepare_output_dir", "atomic_write", "write_json", "jsonable", "output_set", "folder_lock",
-           "check_replaceable", "check_not_inputs", "check_finite_table", "os_error"]
+           "check_replaceable", "check_not_inputs", "check_report_file", "check_finite_table", "os_error",
+           "special_file_kind"]
 
 _STAGING = "tractive-staging-"
 # errors of os.link on a file system that has no hard links: then a check and a rename
@@ -109,6 +110,16 @@ def _lstat(name, dir_fd: int | None = None):
         raise os_error(exc, "look at", name) from None
 
 
+def special_file_kind(path) -> str | None:
+    """What an input path is when it is neither a regular file nor absent (links followed): 'folder',
+    'device', 'named pipe' (whose reading would wait for a writer), 'socket'; else None."""
+    try:
+        st = os.stat(os.fspath(path))
+    except (OSError, ValueError, TypeError):  # absent, a name too long, a NUL: the reader says so
+        return None
+    return None if stat.S_ISREG(st.st_mode) else _kind(st.st_mode)
+
+
 def check_replaceable(path, *, overwrite: bool, dir_fd: int | None = None, label=None) -> bool:
     """Refuse ``path`` as the name of a file to write if something other than a regular file is
     there (always) or a regular file is there and ``overwrite`` is false. Returns whether it exists.
@@ -140,6 +151,30 @@ def check_not_inputs(outputs, inputs, *, option: str = "--out") -> None:
             if same:
                 raise InvalidInputError(f"{option} {describe_path(out)} is one of the run's inputs "
                                         f"({describe_path(inp)}); write the result to another file")
+
+
+#: Suffixes of the files a result folder holds (summary, ledger, time series, figures, range, reports).
+RESULT_SUFFIXES = (".json", ".csv", ".parquet", ".png")
+
+
+def check_report_file(path, *, overwrite: bool, inputs=(), out_dirs=(), option: str = "--html") -> None:
+    """Refuse, before a run, a report file it must not write: one that exists (unless
+    ``overwrite``) or is anything but a regular file, one of the run's ``inputs``, or a file of a
+    result folder among ``out_dirs`` named as a result file (:data:`RESULT_SUFFIXES`), which the
+    report would replace."""
+    check_replaceable(path, overwrite=overwrite)
+    check_not_inputs([path], inputs, option=option)
+    p = Path(os.fspath(path))
+    folder = p.parent
+    if folder.is_dir() and not os.access(folder, os.W_OK | os.X_OK):  # found now, not after the run's results
+        raise InvalidInputError(f"{option} {describe_path(p)}: folder {describe_path(folder)} is not writable")
+    if p.suffix.lower() not in RESULT_SUFFIXES:
+        return
+    for out in out_dirs:
+        if out is not None and os.path.realpath(p.parent) == os.path.realpath(os.fspath(out)):
+            raise InvalidInputError(f"{option} {describe_path(p)} would replace a file of the result in "
+                                    f"{describe_path(out)} (its {', '.join(RESULT_SUFFIXES)} files); give the report "
+                                    "a name ending in .html")
 
 
 def _check_folder(out: Path) -> None:
@@ -430,13 +465,18 @@ def jsonable(value: Any, where: str = "") -> Any:
     return value
 
 
-def check_finite_table(frame, label: str) -> None:
-    """Refuse a table (a DataFrame) with a NaN or infinity in a float column, naming column and row."""
+def check_finite_table(frame, label: str, *, empty_columns_ok: bool = False) -> None:
+    """Refuse a table (a DataFrame) with a NaN or infinity in a float column, naming column and row.
+
+    ``empty_columns_ok``: a column that is NaN in every row (the temperature of a thermal model the
+    vehicle lacks) is no number at all and is let through (CSV writes it as empty cells)."""
     for name, column in frame.items():
         values = np.asarray(column)
         if values.dtype.kind != "f":
             continue
         bad = ~np.isfinite(values)
+        if empty_columns_ok and values.size and np.isnan(values).all():
+            continue
         if bad.any():
             i = int(np.argmax(bad))
             raise InvalidInputError(f"refusing to write {label}: {name} is not finite at row {i} ({values[i]}); the "

@@ -141,6 +141,15 @@ def _notice_compile(parallel: bool = False) -> None:
         click.echo(COMPILE_NOTICE, err=True)
 
 
+def _check_html(html, force: bool, inputs=(), out=None) -> None:
+    """Refuse ``--html`` before the run (not after its results are written): an existing file
+    without ``--force``, an input of the run, or a file of ``--out``'s result."""
+    if html is not None:
+        from tractive._files import check_report_file
+
+        check_report_file(html, overwrite=force, inputs=[i for i in inputs if i is not None], out_dirs=[out])
+
+
 def _write_html(make, path, force: bool) -> None:
     """Write an HTML report through ``make(path, overwrite)`` and say where."""
     make(path, force)
@@ -173,6 +182,11 @@ def apply_settings(vehicle, settings):
             if text.strip().startswith(("[", "{", '"', "'")) or not text.strip():
                 raise InvalidInputError(f"--set {key}: {text.strip()!r} is not a TOML value") from None
             value = text.strip()  # a bare word: a string (as name=My car)
+        if key in changes and changes[key] != value:
+            raise InvalidInputError(f"--set {key} is given twice ({changes[key]!r} and {value!r}); give it once")
+        if isinstance(value, dict) and "." not in key and getattr(vehicle, key, None) is not None:
+            raise InvalidInputError(f"--set {key}={{...}} would replace the vehicle's whole [{key}] table, its other keys "
+                                    f"taking their defaults; set keys one by one (--set {key}.KEY=VALUE)")
         changes[key] = value
     if not changes:
         return vehicle
@@ -214,6 +228,7 @@ def _run_and_write(name: str, out: str | None, time_step: float, gain: str, forc
                    as_json: bool, html: str | None = None) -> None:
     from tractive.paper.scenarios import get_scenario
 
+    _check_html(html, force, [name], out)
     scenario = get_scenario(name)
     result = scenario.run(time_step_s=time_step, gain=gain)
     written = []
@@ -317,6 +332,10 @@ def _load_cycle_arg(value: str, repair: bool = False, grade_smoothing_m: float |
     from tractive.cycles.csv import DEFAULT_GRADE_SMOOTHING_M, read_cycle_csv, read_gpx, repair_note
     from tractive.cycles.library import load_cycle
 
+    if grade_smoothing_m is not None:  # checked for every cycle, not only for those with an elevation_m
+        from tractive._checks import check_scalar
+
+        check_scalar("grade_smoothing_m (--grade-smoothing-m)", grade_smoothing_m, "m", ge=0.0, le=100_000.0)
     smoothing = DEFAULT_GRADE_SMOOTHING_M if grade_smoothing_m is None else grade_smoothing_m
     if value.lower().endswith(".gpx"):
         cycle = read_gpx(value, repair=repair, grade_smoothing_m=smoothing)
@@ -436,6 +455,7 @@ def simulate_cmd(vehicle_arg, cycle_arg, out, fmt, on_limit, initial_soc, force,
     """Simulate a vehicle over a drive cycle: battery energy, Wh/km, SOC."""
     from tractive.chain.simulate import simulate
 
+    _check_html(html, force, [vehicle_arg, cycle_arg], out)
     vehicle = _weather_vehicle(vehicle_arg, settings, thermal)
     cycle = _load_cycle_arg(cycle_arg, repair, grade_smoothing_m, ambient_c)
     _note_weather(vehicle, cycle)
@@ -480,6 +500,7 @@ def range_cmd(vehicle_arg, cycle_arg, on_limit, out, force, as_json, repair, gra
     from tractive._files import atomic_write, check_finite_table, jsonable, output_set, write_json
     from tractive.chain.range import estimate_range
 
+    _check_html(html, force, [vehicle_arg, cycle_arg], out)
     vehicle = _weather_vehicle(vehicle_arg, settings, thermal)
     cycle = _load_cycle_arg(cycle_arg, repair, grade_smoothing_m, ambient_c)
     _note_weather(vehicle, cycle)
@@ -576,6 +597,8 @@ def _temperature_list(text: str) -> list[float]:
                 raise InvalidInputError(f"--temperatures {text} gives {n} temperatures; allowed: at most 1000")
             return [lo + i * step for i in range(n)]
         return [float(x) for x in text.split(",") if x.strip()]
+    except InvalidInputError:  # a ValueError too, but its own message
+        raise
     except ValueError:
         raise InvalidInputError(f"--temperatures {text!r} is not FROM:TO:STEP (STEP > 0, TO >= FROM) or a list of "
                                 "numbers such as -7,22,35") from None
@@ -853,7 +876,8 @@ def validate_cmd(out, vehicle, measured, more_measured, current_sign, window_s, 
     if given:
         shown = (", ".join(given).replace("--window-s", "--window").replace("--ambient-c", "--ambient-temperature")
                  .replace("--settings", "--set"))
-        raise InvalidInputError(f"{shown} apply to measured runs only: give them with --vehicle and --measured FILE.csv")
+        verb, them = ("apply", "them") if len(given) > 1 else ("applies", "it")
+        raise InvalidInputError(f"{shown} {verb} to measured runs only: give {them} with --vehicle and --measured FILE.csv")
     from tractive.cli.studies import validate_cli
 
     validate_cli(out, force, as_json)
@@ -877,7 +901,7 @@ def vehicle_schema_cmd():
                    "default: local.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Local worker processes (default: half the cores, each running the compiled kernel on two "
-                   "threads; on a 2-core machine that is 1, i.e. this process).")
+                   "threads; on a 2-core machine that is 1, i.e. this process; at most one a core).")
 @click.option("--no-resume", is_flag=True, help="Do not keep the chunks a previous run of this sweep finished.")
 @click.option("--force", is_flag=True, help="Replace what the folder holds (another sweep, or this one with --no-resume).")
 @click.option("--quiet", is_flag=True, help="No progress line on stderr.")
@@ -907,6 +931,7 @@ def sweep_run_cmd(spec_path, out, scheduler, workers, no_resume, force, quiet, w
             raise InvalidInputError("--tls-ca-file, --tls-cert and --tls-key apply to a dask scheduler: give "
                                     "--scheduler tls://HOST:PORT")
         security = {k: v for k, v in tls.items() if v is not None} | {"require_encryption": True}
+    _check_html(html, force, [spec_path], out)
     spec = read_sweep_spec(spec_path)
     _notice_compile(parallel=min(spec.chunk_size, spec.n_variants) >= 64)
     table = run_sweep(spec, out, scheduler=scheduler, progress=not quiet, resume=not no_resume, overwrite=force,
@@ -954,6 +979,10 @@ def report_cmd(folders, out, force):
     from tractive.output.report import comparison_report, range_report, run_report
 
     kinds = [folder_kind(f) for f in folders]
+    if out is not None:  # not one of the files it reads (the writer refuses an existing file without --force)
+        from tractive._files import check_report_file
+
+        check_report_file(out, overwrite=True, out_dirs=folders, option="--out")
     if len(folders) > 1:
         if any(k != "run" for k in kinds):
             raise InvalidInputError("a comparison takes result folders of simulate, paper or scenario --out; "
@@ -977,17 +1006,23 @@ def report_cmd(folders, out, force):
 @cli.command("sweep-design")
 @click.argument("spec_path", metavar="SPEC", type=click.Path(dir_okay=False))
 @click.option("--out", type=click.Path(dir_okay=False), default=None, help="CSV file of the design (default: stdout).")
-def sweep_design_cmd(spec_path, out):
+@click.option("--force", is_flag=True, help="Replace --out if it exists.")
+def sweep_design_cmd(spec_path, out, force):
     """Check SPEC and print its design: one row per variant, one column per parameter."""
     from tractive.studies.sweep.run import read_sweep_spec
 
+    if out is not None:
+        from tractive._files import check_not_inputs, check_replaceable
+
+        check_replaceable(out, overwrite=force)  # before the design is made
+        check_not_inputs([out], [spec_path])
     design = read_sweep_spec(spec_path).design()
     if out is None:
         click.echo(design.to_csv(index_label="variant", float_format="%.10g"), nl=False)
     else:
         from tractive._files import atomic_write
 
-        atomic_write(out, lambda fh: design.to_csv(fh, index_label="variant", float_format="%.10g"))
+        atomic_write(out, lambda fh: design.to_csv(fh, index_label="variant", float_format="%.10g"), overwrite=force)
 
 
 def main(argv=None) -> int:

@@ -53,7 +53,7 @@ import numpy as np
 import pandas as pd
 
 from tractive._checks import as_finite_array, check_scalar, printable, suggest
-from tractive._files import atomic_write, describe_path, os_error
+from tractive._files import atomic_write, describe_path, os_error, special_file_kind
 from tractive.cycles.cycle import (
     AMBIENT_COLUMN,
     AMBIENT_TEMPERATURE_RANGE_C,
@@ -114,6 +114,9 @@ DEFAULT_GRADE_SMOOTHING_M = 150.0
 #: passes and motorways stay below 20 % and 8 %. Averaged over the default smoothing length
 #: nothing driven exceeds 30 %; a steeper grade is an artefact and is clipped (and reported).
 MAX_ROAD_GRADE = 0.30
+#: Steepest grade a cycle file's ``grade`` column (rise over run) may give (45 degrees): beyond any
+#: road, so a larger value is a percentage, refused.
+MAX_GRADE_COLUMN = 1.0
 #: An altitude change between two samples of more than this [m] plus MAX_ROAD_GRADE times the
 #: distance travelled, while moving, is a jump (a spike or a step of the logger), not road: spread
 #: over ALTITUDE_JUMP_SPREAD_M of road and reported. The i3 trips change by at most 0.2 m per second; a GPS fix that changes
@@ -466,6 +469,36 @@ def _grade_from_elevation(time: np.ndarray, speed: np.ndarray, elevation: np.nda
     return np.append(carried, carried[-1]), notes
 
 
+_OTHER_DELIMITERS = {";": "semicolons", "\t": "tabs", "|": "vertical bars"}
+#: A column name with a unit in brackets, 'speed [km/h]' or 'time (s)'.
+_BRACKETED_UNIT = re.compile(r".*\S\s*(\[[^\]]*\]|\([^)]*\))")
+
+
+def _delimiter_error(header: str, label: str) -> InvalidInputError | None:
+    """The error for a header separated by something other than commas (a spreadsheet's ';' export),
+    or for a comment line in its place (a logger's notes above the header), else None."""
+    if header.lstrip().startswith("#"):
+        return InvalidInputError(f"{label} starts with a comment line ({printable(header.strip(), 60)!r}): the first "
+                                 "line must be the header (time_s,speed_kmh,...); remove the comment lines")
+    if "," in header:
+        return None
+    for sep in _OTHER_DELIMITERS:
+        if sep in header:
+            return InvalidInputError(
+                f"{label} cannot be read as CSV: the header is separated by {sep!r}: the reader expects commas (and a "
+                "decimal point: time_s,speed_kmh then 0,12.5)")
+    return None
+
+
+def _first_line(source: Any) -> str:
+    """The header line of a file (at most 64 KiB of it), '' when there is none or it cannot be read."""
+    try:
+        with open(source, "rb") as fh:
+            return fh.read(65536).split(b"\n", 1)[0].decode("utf-8", "replace").removeprefix("\ufeff")
+    except (OSError, TypeError, ValueError):
+        return ""
+
+
 def _read_table(source: Any, label: str) -> pd.DataFrame:
     try:
         with warnings.catch_warnings():
@@ -481,7 +514,11 @@ def _read_table(source: Any, label: str) -> pd.DataFrame:
     except pd.errors.EmptyDataError:
         frame = pd.DataFrame()
     except Exception as exc:
+        if isinstance(source, (str, os.PathLike)) and (hint := _delimiter_error(_first_line(source), label)):
+            raise hint from exc
         raise InvalidInputError(f"{label} cannot be read as CSV: {_one_line(exc)}") from exc
+    if len(frame.columns) == 1 and str(frame.columns[0]).lstrip().startswith("#"):
+        raise _delimiter_error(str(frame.columns[0]), label)
     if len(frame.columns) == 0:
         raise InvalidInputError(
             f"{label} is empty (or its first line is blank): expected a CSV header line with column '{TIME_COLUMN}'"
@@ -512,6 +549,14 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
         if key in columns:
             raise InvalidInputError(f"{label}: column '{printable(key)}' appears more than once")
         columns[key] = col
+    with_units = [str(c) for c in frame.columns if _BRACKETED_UNIT.fullmatch(str(c).strip())]
+    no_speed = not any(c in columns for c in SPEED_COLUMNS) and not (LATITUDE_COLUMN in columns
+                                                                     and LONGITUDE_COLUMN in columns)
+    if with_units and (TIME_COLUMN not in columns or no_speed):
+        shown = ", ".join(f"'{printable(c, 40)}'" for c in with_units[:4])
+        raise InvalidInputError(
+            f"{label}: column(s) {shown} give their unit in brackets; tractive's column names hold the unit "
+            f"themselves: {TIME_COLUMN}, and {' or '.join(SPEED_COLUMNS)} (see docs/cycles.md); rename them")
     known = (TIME_COLUMN, *_TRACE_COLUMNS)
     for key in columns:
         m = re.fullmatch(r"(.+)\.\d+", key)  # pandas renames a repeated header 'x' to 'x.1'
@@ -628,13 +673,21 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
     if grade_raw is None:
         grade = np.zeros(time.size)
     elif grade_cols[0] == "grade":
+        bad = ~(np.abs(grade_raw) <= MAX_GRADE_COLUMN)
+        if bad.any():  # a percentage, most likely
+            i = int(np.argmax(bad))
+            raise InvalidInputError(
+                f"{label}: grade {grade_raw[i]:g} at {where(idx[i])} would be {100 * grade_raw[i]:g} % (rise over run); "
+                f"grade is a fraction, 5 % is 0.05; allowed: -{MAX_GRADE_COLUMN:g} to {MAX_GRADE_COLUMN:g} (45 degrees; "
+                "the steepest streets reach about 0.35)")
         grade = np.arctan(grade_raw)
-    elif grade_cols[0] == "grade_rad":
+    elif grade_cols[0] == "grade_rad":  # any angle a DriveCycle takes (write_cycle_csv writes this column)
         bad = ~(np.abs(grade_raw) < HALF_PI)
         if bad.any():
             i = int(np.argmax(bad))
             raise InvalidInputError(
-                f"{label}: grade_rad {grade_raw[i]:g} at {where(idx[i])} is not between -pi/2 and pi/2"
+                f"{label}: grade_rad {grade_raw[i]:g} at {where(idx[i])} is not between -pi/2 and pi/2 (radians, "
+                "not degrees)"
             )
         grade = grade_raw
     try:
@@ -672,9 +725,11 @@ def _check_input_file(p: Path, label: str) -> None:
         if not p.exists():
             raise InvalidInputError(f"{label} not found")
         if p.is_dir():
-            raise InvalidInputError(f"{label} is a directory, not a CSV file")
+            raise InvalidInputError(f"{label} is a directory, not a {'GPX' if label.startswith('GPX') else 'CSV'} file")
     except OSError as exc:  # a name too long for the system, ...
         raise os_error(exc, "read", p) from None
+    if (kind := special_file_kind(p)) is not None:  # a device, or a named pipe whose reading would wait
+        raise InvalidInputError(f"{label} is a {kind}, not a regular file")
 
 
 def _check_smoothing(grade_smoothing_m: Any) -> float:
@@ -968,6 +1023,16 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
     for col in MEASURED_COLUMNS:
         if f"{col}.1" in columns:  # pandas renames a repeated header 'x' to 'x.1'
             raise InvalidInputError(f"{label}: column '{col}' appears more than once")
+        with_units = [str(c) for c in frame.columns if _BRACKETED_UNIT.fullmatch(str(c).strip())]
+        if col not in columns and with_units:
+            raise InvalidInputError(
+                f"{label} has no column '{col}': column(s) {', '.join(repr(printable(c, 40)) for c in with_units[:4])} "
+                f"give their unit in brackets; tractive's column names hold the unit themselves: {TIME_COLUMN}, a speed "
+                f"column ({' or '.join(SPEED_COLUMNS)}), {', '.join(MEASURED_COLUMNS)}; rename them")
+        sep = next((c for c in ";\t|" if len(columns) == 1 and col in next(iter(columns)).split(c)), None)
+        if col not in columns and sep:
+            raise InvalidInputError(f"{label} has no column '{col}' (columns found: {found}); the header is separated by "
+                                    f"{sep!r}: the reader expects commas")
         if col not in columns:
             raise InvalidInputError(f"{label} has no column '{col}'{printable(suggest(col, columns))} (columns found: "
                                     f"{found}); a measured run needs time_s, a speed column and "

@@ -158,8 +158,27 @@ def load_cycle(name, phase: str | None = None, *, repair: bool = False) -> Drive
         from tractive.cycles.csv import read_cycle_csv
 
         return read_cycle_csv(name, repair=repair)
-    key, ph = _resolve(name, phase)
+    try:
+        key, ph = _resolve(name, phase)
+    except InvalidInputError:
+        if _is_folder(name):
+            raise InvalidInputError(f"drive cycle {name!r} is a folder, not a cycle CSV file or a built-in cycle "
+                                    "name (tractive.list_cycles())") from None
+        head, colon, _ = name.partition(":") if isinstance(name, str) else ("", "", "")
+        if colon and _is_path(head):
+            raise InvalidInputError(f"phase {name[len(head) + 1:]!r} applies to built-in WLTC cycles, not to the file "
+                                    f"{head}") from None
+        raise
     return _load_builtin(key) if ph is None else _load_phase(key, ph)
+
+
+def _is_folder(name) -> bool:
+    import os
+
+    try:
+        return isinstance(name, str) and os.path.isdir(name)
+    except (OSError, ValueError):
+        return False
 
 
 def _is_path(name) -> bool:
@@ -173,8 +192,8 @@ def _is_path(name) -> bool:
         return False
     if name.lower().endswith(".csv"):
         return True
-    try:
-        return os.path.isfile(name)
+    try:  # a regular file, or a device or pipe, which the reader refuses by name
+        return os.path.exists(name) and not os.path.isdir(name)
     except (OSError, ValueError):  # a NUL in the name, a name too long
         return False
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from tractive._checks import check_memory, check_scalar, suggest
+from tractive._files import special_file_kind
 from tractive.errors import InvalidInputError
 from tractive.output.results import DrivetrainResult
 from tractive.paper.drivetrain import drivetrain_parameters, simulate_drivetrain
@@ -80,6 +81,15 @@ class Scenario:
             check_memory((end - start) / step + 1, PAPER_BYTES_PER_STEP,
                          f"scenario {self.name!r} at a time step of {step:g} s ({(end - start) / step + 1:.3g} steps)",
                          "choose a longer time step (--time-step)")
+            # a step longer than a segment of a table passes over its breakpoints (a step of 50 s
+            # samples the paper's torque only where it is 0 and gave 0 kWh of shaft work)
+            shortest, table = min((float(np.diff(tb.time_s).min()), tb.name)
+                                  for tb in (self.speed_table_rpm, self.torque_table_n_m))
+            if step > shortest * (1.0 + 1e-9):
+                raise InvalidInputError(
+                    f"time step {step:g} s is longer than the shortest segment of the {table} table of scenario "
+                    f"{self.name!r} ({shortest:g} s): the samples would pass over its breakpoints; allowed: up to "
+                    f"{shortest:g} s (--time-step)")
         t = time_grid(start, end, step)
         return t, rpm_to_rad_per_s(self.speed_table_rpm(t)), self.torque_table_n_m(t)
 
@@ -170,11 +180,16 @@ def scenario_from_dict(data: dict, *, where: str = "scenario", base_dir=".") -> 
     if not isinstance(name, str) or not name:
         raise InvalidInputError("scenario name must be a non-empty string")
     step = check_scalar("time_step_s", data.get("time_step_s", 0.01), "s", gt=0.0)
+    speed = _table_from(data, "speed_table", "speed_rpm", "motor speed", "rpm")
+    torque = _table_from(data, "torque_table", "torque_n_m", "motor torque", "N m")
+    if (speed.start_s, speed.end_s) != (torque.start_s, torque.end_s):  # else cut to their overlap, unsaid
+        raise InvalidInputError(f"[speed_table] spans {speed.start_s:g} to {speed.end_s:g} s and [torque_table] "
+                                f"{torque.start_s:g} to {torque.end_s:g} s; give both over the same times")
     return Scenario(
         name=name,
         description=str(data.get("description", "")),
-        speed_table_rpm=_table_from(data, "speed_table", "speed_rpm", "motor speed", "rpm"),
-        torque_table_n_m=_table_from(data, "torque_table", "torque_n_m", "motor torque", "N m"),
+        speed_table_rpm=speed,
+        torque_table_n_m=torque,
         vehicle=vehicle,
         time_step_s=step,
     )
@@ -183,6 +198,8 @@ def scenario_from_dict(data: dict, *, where: str = "scenario", base_dir=".") -> 
 def read_scenario_toml(path) -> Scenario:
     """Read a scenario file (see :func:`scenario_from_dict`); errors name the file and the key."""
     p = Path(path)
+    if (kind := special_file_kind(p)) is not None:  # a folder, a device, a pipe (whose reading would wait)
+        raise InvalidInputError(f"scenario file {p} is a {kind}, not a regular file")
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:

@@ -988,6 +988,12 @@ class Vehicle:
         for key, value in changes.items():
             section, _, field = key.partition(".")
             if not field:
+                if section not in _TOP_LEVEL and section not in _SECTIONS:
+                    homes = [f"{name}.{section}" for name, cls in _SECTIONS.items()
+                             if section in {f.name for f in dataclasses.fields(cls)}]
+                    if homes:  # a parameter named without its section ('mass_kg' for 'body.mass_kg')
+                        raise InvalidInputError(f"unknown key {printable(section)!r}: a parameter is named with its "
+                                                f"section, here {' or '.join(repr(h) for h in homes)}")
                 data[section] = value
                 continue
             if section not in _SECTIONS:
@@ -1136,6 +1142,10 @@ def read_vehicle_toml(path_or_text, *, is_text: bool = False) -> Vehicle:
     else:
         path = Path(path_or_text)
         label = str(path)
+        from tractive._files import special_file_kind
+
+        if (kind := special_file_kind(path)) is not None:  # a folder, a device, a pipe (whose reading would wait)
+            raise InvalidInputError(f"vehicle file {path} is a {kind}, not a regular file")
         try:
             text = path.read_bytes().decode("utf-8")  # as written: no newline translation, same as is_text=True
         except FileNotFoundError:
@@ -1150,7 +1160,8 @@ def read_vehicle_toml(path_or_text, *, is_text: bool = False) -> Vehicle:
     except RecursionError:  # arrays or inline tables nested a few hundred deep
         raise InvalidInputError(f"{label} is not valid TOML: arrays or inline tables are nested too deeply") from None
     try:
-        return vehicle_from_dict(data, where=label)
+        # the label prefixes the message once, below
+        return vehicle_from_dict(data, where="the text" if is_text else "the file")
     except InvalidInputError as exc:
         raise InvalidInputError(f"{label}: {exc}") from None
 

@@ -41,7 +41,7 @@ from tractive.chain import pack
 from tractive.chain.kernel import set_kernel_threads
 from tractive.errors import InvalidInputError
 from tractive._checks import check_memory, describe_value, suggest
-from tractive._files import describe_path
+from tractive._files import describe_path, special_file_kind
 from tractive._progress import Progress
 
 __all__ = ["SweepSpec", "MonteCarlo", "Distribution", "read_sweep_spec", "sweep_spec_from_dict", "run_sweep",
@@ -530,6 +530,8 @@ def read_sweep_spec(path) -> SweepSpec:
     """
     p = Path(os.fspath(path))
     where = f"sweep spec '{p}': "
+    if (kind := special_file_kind(p)) is not None:  # a device, or a pipe whose reading would wait
+        raise InvalidInputError(f"{where}is a {kind}, not a regular file")
     try:
         raw = p.read_bytes()
     except OSError as exc:
@@ -679,7 +681,12 @@ def _compute_chunk(vehicle, cycles, variations: dict, start: int, on_limit: str)
         table = simulate_batch(vehicle, list(cycles), variations, on_limit=on_limit,
                                chunk_size=max(1, max(np.size(v) for v in variations.values()))).table
     except InfeasibleDemandError as exc:  # number the variant within the sweep, not within the chunk
+        from tractive.chain.simulate import ON_LIMIT_ADVICE
+
         message = re.sub(r"^variant (\d+) on", lambda m: f"variant {int(m.group(1)) + start} on", str(exc))
+        if message.endswith(ON_LIMIT_ADVICE):  # the spec's key, not an option the sweep command lacks
+            message = (message.removesuffix(ON_LIMIT_ADVICE) + '. Set on_limit = "continue" in the spec to run such '
+                       "variants at the achievable speed (their rows say so)")
         raise InfeasibleDemandError(message) from None
     table["variant"] = table["variant"].to_numpy() + start
     cols = ["variant", "cycle", *variations, *(c for c in BATCH_COLUMNS if c in table.columns and c not in variations)]
@@ -697,6 +704,13 @@ def _with_design_columns(frame: pd.DataFrame, design: pd.DataFrame) -> pd.DataFr
         at += 1
     frame.insert(at, "simulated_mass_kg", simulated)
     return frame
+
+
+def max_local_workers() -> int:
+    """Most local worker processes a sweep starts: one a core (at least 2, the default of
+    :func:`run_sweep`); more would only share the cores, each holding its own interpreter, numba
+    and chunk."""
+    return max(2, os.cpu_count() or 1)
 
 
 def _init_worker(threads: int, parent_pid: int | None = None) -> None:  # pragma: no cover - in the workers
@@ -966,6 +980,9 @@ def run_sweep(spec: SweepSpec, out_dir, *, scheduler=None, progress: bool = True
         raise InvalidInputError(f"spec must be a SweepSpec (see read_sweep_spec), got {describe_value(spec)}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidInputError(f"workers must be a whole number >= 1, got {describe_value(workers)}")
+    if scheduler is None and workers > max_local_workers():  # each a process with numba loaded
+        raise InvalidInputError(f"workers = {workers} (--workers) local processes is more than this machine's "
+                                f"{os.cpu_count() or 1} cores; allowed: 1 to {max_local_workers()}")
     if scheduler is not None and not isinstance(scheduler, str) and security is not None:
         raise InvalidInputError("security applies to a scheduler address; a distributed.Client has its own")
     if isinstance(scheduler, str):
