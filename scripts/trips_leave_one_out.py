@@ -5,13 +5,15 @@ Development-time only (the trips are not shipped and no test reads them)::
 
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --hold road_load.c_n_per_m2_per_s2
+    PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --set cabin.solar_load_w=500
 
 For each trip: ``calibrate`` on the other trips with the base preset and every default (what
 ``tractive calibrate --measured ... --base bmw_i3_60ah_2014`` does), then ``simulate`` the trip from
 time, speed, altitude and ambient temperature only with ``on_limit='continue'`` (what ``tractive
 simulate --vehicle fitted.toml --cycle TRIP.csv --on-limit continue`` does), and print the error of
 the trip's battery energy. ``--hold KEY`` leaves a default parameter out of the fit (held at the
-base's value): a what-if, not the judged command.
+base's value) and ``--set KEY=VALUE`` changes the base (given the thermal tables it lacks at their
+defaults first): what-ifs, not the judged command.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 from tractive.chain.simulate import simulate
 from tractive.cycles.csv import read_cycle_csv, read_measured_csv
 from tractive.studies.calibrate import DEFAULT_PARAMETERS, DEFAULT_THERMAL_PARAMETERS, calibrate
+from tractive.vehicle.params import with_thermal_defaults
 from tractive.vehicle.presets import load_vehicle
 
 REPO = Path(__file__).resolve().parent.parent
@@ -38,11 +41,24 @@ def main(argv=None) -> int:
     parser.add_argument("--base", default="bmw_i3_60ah_2014", help="base preset or vehicle file")
     parser.add_argument("--hold", action="append", default=[], metavar="KEY",
                         help="a default parameter to leave out of the fit (repeatable)")
+    parser.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                        help="a value of the base vehicle (a number; repeatable)")
     args = parser.parse_args(argv)
     paths = sorted(args.trips.glob("*.csv"))
     if not paths:
         parser.error(f"no trips (*.csv) in {args.trips}")
     base = load_vehicle(args.base)
+    if args.settings:
+        changes = {}
+        for item in args.settings:
+            key, sep, value = item.partition("=")
+            try:
+                changes[key.strip()] = float(value)
+            except ValueError:
+                parser.error(f"--set {item!r}: expected KEY=NUMBER")
+            if not sep:
+                parser.error(f"--set {item!r}: expected KEY=NUMBER")
+        base = with_thermal_defaults(base)[0].replace(**changes)
     parameters = None
     if args.hold:
         every = (*DEFAULT_PARAMETERS, *DEFAULT_THERMAL_PARAMETERS)
