@@ -165,7 +165,7 @@ def parameter_keys(names) -> list[str]:
     return [aliases.get(n.strip().lower(), n.strip()) for n in names]
 
 
-def calibrate_holding(runs, base, params, window_s: float, names):
+def calibrate_holding(runs, base, params, window_s: float, names, priors=None):
     """Calibrate; a parameter the runs cannot determine is held at the base's value, and said so.
 
     ``calibrate`` refuses a parameter that has no effect on the battery energy of the runs (at the
@@ -179,7 +179,8 @@ def calibrate_holding(runs, base, params, window_s: float, names):
     held: list[str] = []
     while True:
         try:
-            cal = calibrate(runs, base, parameters=keys, window_s=window_s)
+            cal = calibrate(runs, base, parameters=keys, window_s=window_s,
+                            priors={k: v for k, v in (priors or {}).items() if parameter_keys([k])[0] in keys} or None)
             break
         except InvalidInputError as exc:
             text = str(exc)
@@ -214,9 +215,19 @@ def main(argv=None) -> int:
                         help="take the blending deceleration out of the base (the motor takes the regeneration "
                              "share of any braking; the presets set 0.9 m/s^2): with --parameters a,c,mass,regen,aux "
                              "the share-only regeneration model")
+    parser.add_argument("--prior", action="append", default=[], metavar="KEY=SIGMA",
+                        help="a prior on a fitted parameter around the base's value, SIGMA a fraction of it "
+                             "(calibrate's priors; e.g. c=0.05); repeatable")
     parser.add_argument("--other-cycles", action="store_true",
                         help="also print the consumption of the car calibrated on all four runs on other built-in cycles")
     args = parser.parse_args(argv)
+    priors = {}
+    for item in args.prior:
+        key, _, value = item.partition("=")
+        try:
+            priors[key.strip()] = float(value)
+        except ValueError:
+            parser.error(f"--prior {item!r}: expected KEY=SIGMA")
 
     try:
         runs = {name: read_measured_csv(args.data / file, name=name) for name, file in RUNS.items()}
@@ -242,7 +253,7 @@ def main(argv=None) -> int:
                     start = base.replace(**{"auxiliary.power_w": max(aux, 0.0)})
                 print(f"  (auxiliary load held at {start.auxiliary.power_w:.1f} W: standstill power {aux:.1f} W "
                       f"over {seconds:.0f} s of {' + '.join(names)})")
-            return calibrate_holding(chosen, start, params, args.window, names)
+            return calibrate_holding(chosen, start, params, args.window, names, priors=priors)
 
         print(f"base vehicle: {base.name} ({args.base}); window {args.window:g} s")
         print("\n== calibrated on all four runs")

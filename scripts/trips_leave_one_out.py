@@ -6,6 +6,7 @@ Development-time only (the trips are not shipped and no test reads them)::
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --hold road_load.c_n_per_m2_per_s2
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --set cabin.solar_load_w=500
+    PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --prior c=0.05
 
 For each trip: ``calibrate`` on the other trips with the base preset and every default (what
 ``tractive calibrate --measured ... --base bmw_i3_60ah_2014`` does), then ``simulate`` the trip from
@@ -13,7 +14,8 @@ time, speed, altitude and ambient temperature only with ``on_limit='continue'`` 
 simulate --vehicle fitted.toml --cycle TRIP.csv --on-limit continue`` does), and print the error of
 the trip's battery energy. ``--hold KEY`` leaves a default parameter out of the fit (held at the
 base's value) and ``--set KEY=VALUE`` changes the base (given the thermal tables it lacks at their
-defaults first): what-ifs, not the judged command.
+defaults first) and ``--prior KEY=SIGMA`` adds calibrate's prior (``tractive calibrate --prior``):
+what-ifs, not the judged command.
 """
 
 from __future__ import annotations
@@ -43,7 +45,16 @@ def main(argv=None) -> int:
                         help="a default parameter to leave out of the fit (repeatable)")
     parser.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                         help="a value of the base vehicle (a number; repeatable)")
+    parser.add_argument("--prior", action="append", default=[], metavar="KEY=SIGMA",
+                        help="a prior around the base's value, SIGMA a fraction of it (repeatable)")
     args = parser.parse_args(argv)
+    priors = {}
+    for item in args.prior:
+        key, _, value = item.partition("=")
+        try:
+            priors[key.strip()] = float(value)
+        except ValueError:
+            parser.error(f"--prior {item!r}: expected KEY=SIGMA")
     paths = sorted(args.trips.glob("*.csv"))
     if not paths:
         parser.error(f"no trips (*.csv) in {args.trips}")
@@ -70,7 +81,8 @@ def main(argv=None) -> int:
     errors = {}
     for path in paths:
         others = [runs[name] for name in runs if name != path.stem]
-        fitted = calibrate(others, base, parameters=parameters, thermal=True if parameters else None).vehicle
+        fitted = calibrate(others, base, parameters=parameters, thermal=True if parameters else None,
+                           priors=priors or None).vehicle
         result = simulate(fitted, read_cycle_csv(path), on_limit="continue")
         predicted = result.summary["battery_terminal_energy_j"]
         errors[path.stem] = 100.0 * (predicted / runs[path.stem].energy_j - 1.0)

@@ -770,3 +770,67 @@ def test_calibrate_command_thermal_options(thermal_runs, tmp_path, capsys):
                  "--parameters", "a,c,aux", "--hvac-first", "--no-thermal"]) == 2
     err = capsys.readouterr().err
     assert "hvac_first fits the base vehicle's HVAC model" in err and err.count("\n") == 1
+
+
+# -- priors (a maximum a posteriori fit) ----------------------------------------------------------
+
+
+def test_a_prior_moves_the_fit_as_a_gaussian_update(true_vehicle, runs):
+    """One prior on C: with the data-only fit's classical variance V of C, the fit moves from the data's
+    estimate c_d towards the prior's centre c_0 by the gain V / (V + sigma^2), as the linear-Gaussian
+    update of a second, independent measurement of C says."""
+    keys = ["road_load.a_n", "road_load.c_n_per_m2_per_s2", "body.mass_kg", "auxiliary.power_w"]
+    base = perturbed_base(true_vehicle, keys)
+    data = calibrate(runs, base, parameters=keys)
+    c_d = data.report["parameters"]["road_load.c_n_per_m2_per_s2"]["value"]
+    var = data.report["parameters"]["road_load.c_n_per_m2_per_s2"]["std_error_classical"] ** 2
+    c_0 = base.road_load.c_n_per_m2_per_s2
+    for relative in (0.005, 0.02, 0.05):
+        sigma = relative * c_0
+        cal = calibrate(runs, base, parameters=keys, priors={"c": relative})
+        expected = c_d + (c_0 - c_d) * var / (var + sigma**2)
+        assert abs(expected - c_d) > 1e-4  # the update is to be seen, not within the tolerance
+        assert cal.vehicle.road_load.c_n_per_m2_per_s2 == pytest.approx(expected, abs=0.03 * abs(expected - c_d)), \
+            relative
+        assert cal.report["priors"] == {"road_load.c_n_per_m2_per_s2": {"relative_sigma": relative, "centre": c_0}}
+        assert any(n.startswith("priors (maximum a posteriori fit)") for n in cal.report["notes"])
+    # a very narrow prior holds C at the base; without priors the fit is the data's
+    held = calibrate(runs, base, parameters=keys, priors={"road_load.c_n_per_m2_per_s2": 1e-5})
+    assert held.vehicle.road_load.c_n_per_m2_per_s2 == pytest.approx(c_0, rel=1e-4)
+    assert calibrate(runs, base, parameters=keys, priors={}).vehicle == data.vehicle
+    assert data.report["priors"] == {}
+
+
+def test_bad_priors_are_refused(true_vehicle, runs):
+    keys = ["road_load.a_n", "road_load.c_n_per_m2_per_s2", "auxiliary.power_w"]
+    base = perturbed_base(true_vehicle, keys)
+    for priors, message in [({"mass": 0.1}, "not among the fitted parameters"),
+                            ({"c": 0.0}, "prior sigma of road_load.c_n_per_m2_per_s2"),
+                            ({"c": float("nan")}, "prior sigma"),
+                            ({"c": "0.1"}, "prior sigma"),
+                            ({"drag": 0.1}, "unknown calibration parameter"),
+                            ([("c", 0.1)], "priors must be a mapping"),
+                            ({"c": 0.1, "road_load.c_n_per_m2_per_s2": 0.2}, "given twice")]:
+        with pytest.raises(InvalidInputError, match=message):
+            calibrate(runs, base, parameters=keys, priors=priors)
+    with pytest.raises(InvalidInputError, match="base's value is 0"):
+        calibrate(runs, base.replace(**{"auxiliary.power_w": 0.0}), parameters=keys, priors={"aux": 0.1})
+
+
+def test_calibrate_command_line_prior(true_vehicle, csv_runs, tmp_path, capsys):
+    from tractive.cli.main import main
+
+    base_file = tmp_path / "base.toml"
+    perturbed_base(true_vehicle, ["road_load.c_n_per_m2_per_s2"]).write_toml(base_file)
+    out = tmp_path / "fitted.toml"
+    args = ["calibrate", "--measured", *[str(p) for p in csv_runs], "--base", str(base_file), "--out", str(out),
+            "--current-sign", "discharge-negative", "--parameters", "a,c,aux", "--force"]
+    assert main([*args, "--prior", "c=0.05", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["priors"] == {"road_load.c_n_per_m2_per_s2": {"relative_sigma": 0.05, "centre": 0.35}}
+    for bad, message in [("c", "expected KEY=SIGMA"), ("c=abc", "expected KEY=SIGMA"), ("=0.1", "expected KEY=SIGMA")]:
+        assert main([*args, "--prior", bad]) == 2, bad
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1, (bad, err)
+    assert main([*args, "--prior", "c=0.1", "--prior", "c=0.2"]) == 2
+    assert "given twice" in capsys.readouterr().err

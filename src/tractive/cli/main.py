@@ -812,8 +812,11 @@ def _measured_args(measured, more, required: bool = True) -> list:
 @click.option("--thermal/--no-thermal", "thermal", default=None,
               help="Give the base the thermal tables it lacks ([cabin], [hvac], [pack_thermal], [warm_up] with their "
                    "defaults); default: when the runs' ambient temperatures span 5 K or more.")
+@click.option("--prior", "prior_items", multiple=True, metavar="KEY=SIGMA",
+              help="A Gaussian prior on a fitted parameter around the base's value, SIGMA a fraction of it "
+                   "(e.g. c=0.05 where the base's C is the car's published Cd x A); repeatable.")
 def calibrate_cmd(measured, more_measured, base, out, current_sign, parameters, window_s, force, as_json, repair,
-                  grade_smoothing_m, ambient_c, hvac_first, thermal):
+                  grade_smoothing_m, ambient_c, hvac_first, thermal, prior_items):
     """Fit road load, mass, regeneration and auxiliary load (and thermal parameters) to measured runs; write a vehicle file.
 
     The runs are the --measured files and any RUN.csv after them (as a shell pattern gives them).
@@ -822,10 +825,31 @@ def calibrate_cmd(measured, more_measured, base, out, current_sign, parameters, 
 
     measured = _measured_args(measured, more_measured)
     keys = [p.strip() for p in parameters.split(",") if p.strip()] if parameters else None
+    priors = _prior_args(prior_items)
     _notice_compile()
     calibrate_cli(measured, base, out, current_sign, force, as_json, parameters=keys, window_s=window_s,
                   repair=repair, grade_smoothing_m=grade_smoothing_m, ambient_temperature_c=ambient_c,
-                  hvac_first=hvac_first, thermal=thermal)
+                  hvac_first=hvac_first, thermal=thermal, priors=priors)
+
+
+def _prior_args(items) -> dict | None:
+    """``--prior KEY=SIGMA`` options as ``{key: sigma}`` (None without any)."""
+    if not items:
+        return None
+    priors = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            sigma = float(value) if sep and key.strip() else None
+        except ValueError:
+            sigma = None
+        if sigma is None:
+            raise InvalidInputError(f"--prior {item!r}: expected KEY=SIGMA, SIGMA a fraction of the base's value "
+                                    "(e.g. c=0.05)")
+        if key.strip() in priors:
+            raise InvalidInputError(f"--prior {key.strip()} given twice")
+        priors[key.strip()] = sigma
+    return priors
 
 
 @cli.command("validate")

@@ -62,7 +62,7 @@ def _read_runs(measured_paths, current_sign: str, repair: bool, grade_smoothing_
 def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", force=False, as_json=False, *,
                   parameters=None, window_s: float = DEFAULT_WINDOW_S, repair: bool = False,
                   grade_smoothing_m: float | None = None, ambient_temperature_c: float | None = None,
-                  hvac_first: bool = False, thermal: bool | None = None) -> dict:
+                  hvac_first: bool = False, thermal: bool | None = None, priors=None) -> dict:
     """What ``tractive calibrate`` does: read the runs, fit, write the vehicle file, print the report.
 
     Parameters
@@ -92,6 +92,8 @@ def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", 
     thermal
         Give the base the thermal tables it lacks (``--thermal/--no-thermal``; default: when the runs
         span ambient temperatures; :func:`calibrate`).
+    priors
+        ``{key: relative sigma}`` (``--prior KEY=SIGMA``; :func:`calibrate`).
 
     Returns the report (with ``out`` added). Raises :class:`InvalidInputError` (exit status 2)
     for bad input, before any fitting when ``out`` exists without ``force``.
@@ -115,7 +117,8 @@ def calibrate_cli(measured_paths, base, out, current_sign="discharge-positive", 
     check_current_sign(current_sign)
     vehicle = load_vehicle(base) if not isinstance(base, Vehicle) else base
     runs = _read_runs(measured_paths, current_sign, repair, grade_smoothing_m, ambient_temperature_c)
-    result = calibrate(runs, vehicle, parameters=parameters, window_s=window_s, hvac_first=hvac_first, thermal=thermal)
+    result = calibrate(runs, vehicle, parameters=parameters, window_s=window_s, hvac_first=hvac_first, thermal=thermal,
+                       priors=priors)
     written = result.vehicle.write_toml(out_path, overwrite=force)
     report = dict(result.report, out=str(written))
     if as_json:

@@ -256,6 +256,26 @@ def _resolve_parameters(parameters) -> tuple[str, ...]:
     return tuple(k for k in PARAMETERS if k in names)
 
 
+def _resolve_priors(priors, keys: tuple[str, ...]) -> tuple[list[str], list[float]]:
+    """The keys and relative sigmas of ``priors`` (``{key or alias: relative sigma}``), each a fitted
+    parameter with a sigma above 0."""
+    if priors is None:
+        return [], []
+    if not isinstance(priors, Mapping):
+        raise InvalidInputError(f"priors must be a mapping of parameter to relative sigma, got {type(priors).__name__}")
+    out_keys, out_sigmas = [], []
+    for name, sigma in priors.items():
+        key = _resolve_parameters([name])[0]
+        if key not in keys:
+            raise InvalidInputError(f"prior on {name}: not among the fitted parameters ({', '.join(keys)})")
+        if key in out_keys:
+            raise InvalidInputError(f"prior on {key} given twice")
+        out_keys.append(key)
+        out_sigmas.append(check_scalar(f"prior sigma of {key} (a fraction of the base's value)", sigma, gt=0.0,
+                                       le=10.0))
+    return out_keys, out_sigmas
+
+
 def road_load_form(vehicle: Vehicle) -> Vehicle:
     """The vehicle with its road load as ``[road_load]`` coast-down coefficients.
 
@@ -499,6 +519,14 @@ class _Problem:
         self.nfev = 0
         self._cache: dict[bytes, np.ndarray] = {}
         self.progress = None  # a tractive._progress.Progress counting the simulations, when asked for
+        self.prior = None  # (indices, centres, absolute sigmas, noise scale): the prior's rows, when set
+
+    def set_prior(self, indices, centres, sigmas, noise_scale: float) -> None:
+        """Append to the residuals one row per prior, ``noise_scale (x_i - centre_i) / sigma_i``: with the
+        residuals' own noise scale, the least-squares solution is the maximum a posteriori one."""
+        self.prior = (np.asarray(indices, dtype=int), np.asarray(centres, dtype=float),
+                      np.asarray(sigmas, dtype=float), float(noise_scale))
+        self._cache.clear()
 
     def simulated(self, x) -> list[np.ndarray]:
         vehicle = _apply(self.base, self.keys, x)
@@ -513,6 +541,9 @@ class _Problem:
                 self.progress.step()
             sims = self.simulated(x)
             r = np.concatenate([(s - pr.measured_j) * w for s, pr, w in zip(sims, self.preps, self.weights)])
+            if self.prior is not None:
+                idx, centre, sigma, noise = self.prior
+                r = np.concatenate([r, noise * (x[idx] - centre) / sigma])
             if len(self._cache) > 64:
                 self._cache.clear()
             self._cache[key] = r
@@ -644,7 +675,8 @@ class Calibration:
 
 def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, parameters=None,
               window_s: float = DEFAULT_WINDOW_S, name: str | None = None, progress: bool = False,
-              hvac_first: bool = False, hvac_parameters=None, thermal: bool | None = None) -> Calibration:
+              hvac_first: bool = False, hvac_parameters=None, thermal: bool | None = None,
+              priors=None) -> Calibration:
     """Fit ``parameters`` of ``base`` to measured runs by least squares on window energies.
 
     Parameters
@@ -675,6 +707,14 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         ``[warm_up]``, with their documented defaults), so that the fitted vehicle models the
         weather: ``None`` (default) when the runs' mean ambient temperatures span at least
         :data:`THERMAL_SPAN_K`, ``True`` always, ``False`` never. The report's notes say which.
+
+    priors
+        ``{key: relative sigma}``: a Gaussian prior on a fitted parameter, centred on the base's value
+        with that standard deviation as a fraction of it (e.g. ``{"road_load.c_n_per_m2_per_s2":
+        0.05}`` where the base's C comes from the car's published drag coefficient and frontal
+        area). The fit is then the maximum a posteriori one: a first fit without the priors gives
+        the residuals' noise variance ``s^2``, and the second adds one row ``s (x - x_base) /
+        (sigma x_base)`` per prior. Default: none. The standard errors then include the prior.
 
     Notes
     -----
@@ -729,6 +769,12 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         auto_thermal = _default_thermal_parameters(base_rl, runs)
         keys = keys + tuple(k for k in auto_thermal if k not in keys)
 
+    prior_keys, prior_sigmas = _resolve_priors(priors, keys)
+    for k in prior_keys:
+        centre = PARAMETERS[k].value(base_rl)
+        if not (math.isfinite(centre) and centre != 0.0):
+            raise InvalidInputError(f"prior on {k}: the base's value is {centre:g}; a prior relative to it needs a "
+                                    "finite value other than 0")
     check_window_memory(runs, window_s, len(keys))
     preps = [_prepare(r, window_s) for r in runs]
     n_windows = sum(p.n_windows for p in preps)
@@ -773,6 +819,17 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         fit = least_squares(problem.residuals, x0, jac=lambda x: problem.jacobian(x, scale, lower, upper),
                             bounds=(lower, upper), x_scale=scale, method="trf", xtol=1e-10, ftol=1e-12, gtol=1e-10,
                             max_nfev=200)
+        if prior_keys:
+            # the maximum a posteriori fit: the priors' rows at the first fit's noise scale
+            r1 = problem.residuals(fit.x)
+            noise = math.sqrt(float(r1 @ r1) / max(r1.size - len(keys), 1))
+            idx = [keys.index(k) for k in prior_keys]
+            problem.set_prior(idx, x0[idx], np.asarray(prior_sigmas) * np.abs(x0[idx]), noise)
+            notes.append("priors (maximum a posteriori fit): " + ", ".join(
+                f"{k} within {100 * sg:g} % of the base's {x0[i]:.6g}" for k, sg, i in zip(prior_keys, prior_sigmas, idx)))
+            fit = least_squares(problem.residuals, np.clip(fit.x, lower, upper),
+                                jac=lambda x: problem.jacobian(x, scale, lower, upper), bounds=(lower, upper),
+                                x_scale=scale, method="trf", xtol=1e-10, ftol=1e-12, gtol=1e-10, max_nfev=200)
         problem.progress = None
     x = fit.x
     at_lower = np.isclose(x, lower, rtol=0, atol=1e-6 * scale)
@@ -799,7 +856,10 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         # heteroscedasticity-consistent (sandwich, HC1): the noise of a window energy grows with
         # its power, so transient windows, which determine the mass and the regeneration share,
         # are noisier than the average; the sandwich uses each window's own residual
-        jr = jf * r[:, None]
+        meat = r.copy()
+        if problem.prior is not None:  # a prior's row enters with its expected size (the noise scale), not its
+            meat[-len(problem.prior[0]):] = problem.prior[3]  # realised one, as its own variance
+        jr = jf * meat[:, None]
         cov[np.ix_(free, free)] = bread @ (jr.T @ jr) @ bread * (r.size / dof)
     se = np.sqrt(np.diag(cov))
     se_classical = np.sqrt(np.diag(cov_classical))
@@ -809,6 +869,8 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
     report = _report(base_rl, fitted, keys, x, se, se_classical, cov, at_bound, cond, preps, problem, window_s, fit,
                      s2, dof)
     report["notes"] = notes + report["notes"]
+    report["priors"] = {k: {"relative_sigma": sg, "centre": float(x0[keys.index(k)])}
+                        for k, sg in zip(prior_keys, prior_sigmas)}
     if hvac_report is not None:
         report["hvac_fit"] = hvac_report
     return Calibration(vehicle=fitted, report=report, base=base_rl, keys=keys, values=x, std_errors=se,
