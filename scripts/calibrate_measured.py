@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tractive._checks import key_numbers
 from tractive.cycles import read_measured_csv
 from tractive.studies.calibrate import DEFAULT_PARAMETERS, DEFAULT_WINDOW_S, PARAMETERS, calibrate, evaluate_run, format_report, sample_power_w, standstill_power_w
 from tractive.cycles import load_cycle
@@ -221,13 +222,10 @@ def main(argv=None) -> int:
     parser.add_argument("--other-cycles", action="store_true",
                         help="also print the consumption of the car calibrated on all four runs on other built-in cycles")
     args = parser.parse_args(argv)
-    priors = {}
-    for item in args.prior:
-        key, _, value = item.partition("=")
-        try:
-            priors[key.strip()] = float(value)
-        except ValueError:
-            parser.error(f"--prior {item!r}: expected KEY=SIGMA")
+    try:
+        priors = key_numbers(args.prior, "--prior", "c=0.05")
+    except InvalidInputError as exc:
+        parser.error(str(exc))
 
     try:
         runs = {name: read_measured_csv(args.data / file, name=name) for name, file in RUNS.items()}

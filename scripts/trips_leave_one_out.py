@@ -26,9 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
+from tractive._checks import key_numbers
 from tractive.chain.simulate import simulate
 from tractive.cycles.csv import read_cycle_csv, read_measured_csv
 from tractive.studies.calibrate import DEFAULT_PARAMETERS, DEFAULT_THERMAL_PARAMETERS, calibrate
+from tractive.errors import InvalidInputError
 from tractive.vehicle.params import with_thermal_defaults
 from tractive.vehicle.presets import load_vehicle
 
@@ -48,27 +50,19 @@ def main(argv=None) -> int:
     parser.add_argument("--prior", action="append", default=[], metavar="KEY=SIGMA",
                         help="a prior around the base's value, SIGMA a fraction of it (repeatable)")
     args = parser.parse_args(argv)
-    priors = {}
-    for item in args.prior:
-        key, _, value = item.partition("=")
-        try:
-            priors[key.strip()] = float(value)
-        except ValueError:
-            parser.error(f"--prior {item!r}: expected KEY=SIGMA")
+    try:
+        priors = key_numbers(args.prior, "--prior", "c=0.05")
+    except InvalidInputError as exc:
+        parser.error(str(exc))
     paths = sorted(args.trips.glob("*.csv"))
     if not paths:
         parser.error(f"no trips (*.csv) in {args.trips}")
     base = load_vehicle(args.base)
     if args.settings:
-        changes = {}
-        for item in args.settings:
-            key, sep, value = item.partition("=")
-            try:
-                changes[key.strip()] = float(value)
-            except ValueError:
-                parser.error(f"--set {item!r}: expected KEY=NUMBER")
-            if not sep:
-                parser.error(f"--set {item!r}: expected KEY=NUMBER")
+        try:
+            changes = key_numbers(args.settings, "--set", "cabin.solar_load_w=500")
+        except InvalidInputError as exc:
+            parser.error(str(exc))
         base = with_thermal_defaults(base)[0].replace(**changes)
     parameters = None
     if args.hold:

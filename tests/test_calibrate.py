@@ -828,7 +828,7 @@ def test_calibrate_command_line_prior(true_vehicle, csv_runs, tmp_path, capsys):
     assert main([*args, "--prior", "c=0.05", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["priors"] == {"road_load.c_n_per_m2_per_s2": {"relative_sigma": 0.05, "centre": 0.35}}
-    for bad, message in [("c", "expected KEY=SIGMA"), ("c=abc", "expected KEY=SIGMA"), ("=0.1", "expected KEY=SIGMA")]:
+    for bad, message in [("c", "expected KEY=NUMBER (e.g. c=0.05)"), ("c=abc", "expected KEY=NUMBER"), ("=0.1", "expected KEY=NUMBER")]:
         assert main([*args, "--prior", bad]) == 2, bad
         err = capsys.readouterr().err
         assert message in err and err.count("\n") == 1, (bad, err)

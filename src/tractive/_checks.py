@@ -31,6 +31,7 @@ __all__ = [
     "check_scalar",
     "as_finite_array",
     "suggest",
+    "key_numbers",
     "describe_value",
     "printable",
     "MEMORY_BUDGET_BYTES",
@@ -265,6 +266,25 @@ def as_finite_array(name: str, values: Any, unit: str = "", *, ndim: int = 1, mi
         where = int(idx[0]) if ndim == 1 else tuple(int(i) for i in idx)
         raise InvalidInputError(f"{name} contains a non-finite value ({arr[tuple(idx)]}) at index {where}")
     return arr
+
+
+def key_numbers(items, option: str, example: str) -> dict[str, float]:
+    """``KEY=NUMBER`` option values (``--prior c=0.05``) as ``{key: number}``; a malformed item or a key
+    given twice is refused naming the option and an ``example``."""
+    out: dict[str, float] = {}
+    for item in items:
+        key, sep, value = str(item).partition("=")
+        key = key.strip()
+        try:
+            number = float(value) if sep and key else None
+        except ValueError:
+            number = None
+        if number is None:
+            raise InvalidInputError(f"{option} {printable(str(item), 60)!r}: expected KEY=NUMBER (e.g. {example})")
+        if key in out:
+            raise InvalidInputError(f"{option} {key} given twice")
+        out[key] = number
+    return out
 
 
 def suggest(word: str, choices) -> str:

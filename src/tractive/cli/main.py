@@ -834,22 +834,9 @@ def calibrate_cmd(measured, more_measured, base, out, current_sign, parameters, 
 
 def _prior_args(items) -> dict | None:
     """``--prior KEY=SIGMA`` options as ``{key: sigma}`` (None without any)."""
-    if not items:
-        return None
-    priors = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        try:
-            sigma = float(value) if sep and key.strip() else None
-        except ValueError:
-            sigma = None
-        if sigma is None:
-            raise InvalidInputError(f"--prior {item!r}: expected KEY=SIGMA, SIGMA a fraction of the base's value "
-                                    "(e.g. c=0.05)")
-        if key.strip() in priors:
-            raise InvalidInputError(f"--prior {key.strip()} given twice")
-        priors[key.strip()] = sigma
-    return priors
+    from tractive._checks import key_numbers
+
+    return key_numbers(items, "--prior", "c=0.05") or None
 
 
 @cli.command("validate")
