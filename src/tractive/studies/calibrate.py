@@ -819,6 +819,9 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         fit = least_squares(problem.residuals, x0, jac=lambda x: problem.jacobian(x, scale, lower, upper),
                             bounds=(lower, upper), x_scale=scale, method="trf", xtol=1e-10, ftol=1e-12, gtol=1e-10,
                             max_nfev=200)
+        # a prior on a thermal parameter the runs cannot determine went with it (held, and said so)
+        prior_sigmas = [sg for k, sg in zip(prior_keys, prior_sigmas) if k in keys]
+        prior_keys = [k for k in prior_keys if k in keys]
         if prior_keys:
             # the maximum a posteriori fit: the priors' rows at the first fit's noise scale
             r1 = problem.residuals(fit.x)
