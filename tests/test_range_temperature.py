@@ -58,6 +58,7 @@ def test_preconditioning_saves_range_in_the_cold():
     ({"temperatures_c": [-70.0]}, "outside -60 to 60"),
     ({"temperatures_c": []}, "at least one"),
     ({"temperatures_c": ["cold"]}, "must be numbers"),
+    ({"temperatures_c": [-7.0, 22.0, -7.0]}, "-7 degC is given more than once"),
     ({"preconditioned": "yes"}, "preconditioned must be True or False"),
 ])
 def test_bad_input(kwargs, message):

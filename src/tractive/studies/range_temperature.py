@@ -128,6 +128,10 @@ def range_against_temperature(vehicle: Vehicle, cycle: DriveCycle, temperatures_
     if bad.any():
         raise InvalidInputError(f"ambient temperature {temps[np.argmax(bad)]:g} degC is outside {_RANGE_C[0]:g} to "
                                 f"{_RANGE_C[1]:g} degC")
+    values, counts = np.unique(temps, return_counts=True)
+    if (counts > 1).any():  # the same runs twice, and a table with two rows of one temperature
+        raise InvalidInputError(f"ambient temperature {values[np.argmax(counts > 1)]:g} degC is given more than once; "
+                                "give each temperature once")
     if not isinstance(preconditioned, bool):
         raise InvalidInputError(f"preconditioned must be True or False, got {preconditioned!r}")
     full, added = with_thermal_defaults(vehicle)
