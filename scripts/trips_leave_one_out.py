@@ -30,7 +30,7 @@ from tractive._checks import key_numbers
 from tractive.chain.simulate import simulate
 from tractive.cycles.csv import read_cycle_csv, read_measured_csv
 from tractive.studies.calibrate import DEFAULT_PARAMETERS, DEFAULT_THERMAL_PARAMETERS, calibrate
-from tractive.errors import InvalidInputError
+from tractive.errors import InvalidInputError, TractiveError
 from tractive.vehicle.params import with_thermal_defaults
 from tractive.vehicle.presets import load_vehicle
 
@@ -51,25 +51,27 @@ def main(argv=None) -> int:
                         help="a prior around the base's value, SIGMA a fraction of it (repeatable)")
     args = parser.parse_args(argv)
     try:
-        priors = key_numbers(args.prior, "--prior", "c=0.05")
-    except InvalidInputError as exc:
+        return leave_one_out(args)
+    except TractiveError as exc:  # bad input: one line, status 2
         parser.error(str(exc))
+
+
+def leave_one_out(args) -> int:
+    """Print each trip's error, then the seasons' mean |error| and the worst."""
+    priors = key_numbers(args.prior, "--prior", "c=0.05")
     paths = sorted(args.trips.glob("*.csv"))
     if not paths:
-        parser.error(f"no trips (*.csv) in {args.trips}")
+        raise InvalidInputError(f"no trips (*.csv) in {args.trips}")
     base = load_vehicle(args.base)
     if args.settings:
-        try:
-            changes = key_numbers(args.settings, "--set", "cabin.solar_load_w=500")
-        except InvalidInputError as exc:
-            parser.error(str(exc))
+        changes = key_numbers(args.settings, "--set", "cabin.solar_load_w=500")
         base = with_thermal_defaults(base)[0].replace(**changes)
     parameters = None
     if args.hold:
         every = (*DEFAULT_PARAMETERS, *DEFAULT_THERMAL_PARAMETERS)
         unknown = sorted(set(args.hold) - set(every))
         if unknown:
-            parser.error(f"--hold {', '.join(unknown)}: not a default parameter; allowed: {', '.join(every)}")
+            raise InvalidInputError(f"--hold {', '.join(unknown)}: not a default parameter; allowed: {', '.join(every)}")
         parameters = [key for key in every if key not in args.hold]
     runs = {p.stem: read_measured_csv(p) for p in paths}
     errors = {}

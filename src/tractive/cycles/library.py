@@ -14,6 +14,7 @@ from typing import Any
 import pandas as pd
 
 from tractive._checks import suggest
+from tractive._files import special_file_kind
 from tractive.cycles.csv import parse_cycle
 
 __all__ = ["WLTC_PHASES", "list_cycles", "cycle_table", "load_cycle"]
@@ -161,7 +162,7 @@ def load_cycle(name, phase: str | None = None, *, repair: bool = False) -> Drive
     try:
         key, ph = _resolve(name, phase)
     except InvalidInputError:
-        if _is_folder(name):
+        if special_file_kind(name) == "folder":
             raise InvalidInputError(f"drive cycle {name!r} is a folder, not a cycle CSV file or a built-in cycle "
                                     "name (tractive.list_cycles())") from None
         head, colon, _ = name.partition(":") if isinstance(name, str) else ("", "", "")
@@ -170,15 +171,6 @@ def load_cycle(name, phase: str | None = None, *, repair: bool = False) -> Drive
                                     f"{head}") from None
         raise
     return _load_builtin(key) if ph is None else _load_phase(key, ph)
-
-
-def _is_folder(name) -> bool:
-    import os
-
-    try:
-        return isinstance(name, str) and os.path.isdir(name)
-    except (OSError, ValueError):
-        return False
 
 
 def _is_path(name) -> bool:

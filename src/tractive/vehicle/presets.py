@@ -24,6 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from tractive._files import special_file_kind
 from tractive.errors import InvalidInputError
 from tractive.vehicle.params import Vehicle, read_vehicle_toml
 
@@ -111,18 +112,11 @@ def load_vehicle(name_or_path: str | os.PathLike) -> Vehicle:
         raise InvalidInputError(f"vehicle {name_or_path!r} is blank; give a preset name (tractive.vehicle.presets."
                                 "list_presets()) or a vehicle TOML file")
     if key not in _names():
-        if _is_folder(name_or_path):
+        if special_file_kind(name_or_path) == "folder":
             raise InvalidInputError(f"vehicle {name_or_path!r} is a folder, not a vehicle TOML file or a preset name "
                                     "(tractive.vehicle.presets.list_presets())")
         raise _unknown(name_or_path)
     return _load_preset(key)
-
-
-def _is_folder(name: str) -> bool:
-    try:
-        return bool(name.strip()) and Path(name).is_dir()  # Path('') is the current folder
-    except (OSError, ValueError):
-        return False
 
 
 def _is_file(name: str) -> bool:
