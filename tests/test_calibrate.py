@@ -781,7 +781,7 @@ def test_a_prior_moves_the_fit_as_a_gaussian_update(true_vehicle, runs):
     update of a second, independent measurement of C says."""
     keys = ["road_load.a_n", "road_load.c_n_per_m2_per_s2", "body.mass_kg", "auxiliary.power_w"]
     base = perturbed_base(true_vehicle, keys)
-    data = calibrate(runs, base, parameters=keys)
+    data = calibrate(runs, base, parameters=keys, priors={})
     c_d = data.report["parameters"]["road_load.c_n_per_m2_per_s2"]["value"]
     var = data.report["parameters"]["road_load.c_n_per_m2_per_s2"]["std_error_classical"] ** 2
     c_0 = base.road_load.c_n_per_m2_per_s2
@@ -794,11 +794,25 @@ def test_a_prior_moves_the_fit_as_a_gaussian_update(true_vehicle, runs):
             relative
         assert cal.report["priors"] == {"road_load.c_n_per_m2_per_s2": {"relative_sigma": relative, "centre": c_0}}
         assert any(n.startswith("priors (maximum a posteriori fit)") for n in cal.report["notes"])
+        if relative == 0.05:  # the default: C within 5 % of the base
+            default = calibrate(runs, base, parameters=keys)
+            assert default.vehicle == cal.vehicle and default.report["priors"] == cal.report["priors"]
     # a very narrow prior holds C at the base; without priors the fit is the data's
     held = calibrate(runs, base, parameters=keys, priors={"road_load.c_n_per_m2_per_s2": 1e-5})
     assert held.vehicle.road_load.c_n_per_m2_per_s2 == pytest.approx(c_0, rel=1e-4)
-    assert calibrate(runs, base, parameters=keys, priors={}).vehicle == data.vehicle
     assert data.report["priors"] == {}
+    assert not any(n.startswith("priors") for n in data.report["notes"])
+
+
+def test_the_default_prior_goes_with_c(true_vehicle, runs):
+    """The default prior is on C only when C is fitted; a base with C = 0 gets none, and says so."""
+    keys = ["road_load.a_n", "auxiliary.power_w"]
+    assert calibrate(runs, perturbed_base(true_vehicle, keys), parameters=keys).report["priors"] == {}
+    keys = ["road_load.a_n", "road_load.c_n_per_m2_per_s2", "auxiliary.power_w"]
+    base = perturbed_base(true_vehicle, keys).replace(**{"road_load.c_n_per_m2_per_s2": 0.0})
+    cal = calibrate(runs, base, parameters=keys)
+    assert cal.report["priors"] == {}
+    assert "no default prior on road_load.c_n_per_m2_per_s2: the base's value is 0" in cal.report["notes"]
 
 
 def test_bad_priors_are_refused(true_vehicle, runs):
@@ -834,3 +848,10 @@ def test_calibrate_command_line_prior(true_vehicle, csv_runs, tmp_path, capsys):
         assert message in err and err.count("\n") == 1, (bad, err)
     assert main([*args, "--prior", "c=0.1", "--prior", "c=0.2"]) == 2
     assert "given twice" in capsys.readouterr().err
+    # without --prior the default (C within 5 %); --no-prior none; both at once refused
+    assert main([*args, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["priors"] == report["priors"]
+    assert main([*args, "--no-prior", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["priors"] == {}
+    assert main([*args, "--no-prior", "--prior", "c=0.05"]) == 2
+    assert "--no-prior and --prior contradict" in capsys.readouterr().err

@@ -813,10 +813,12 @@ def _measured_args(measured, more, required: bool = True) -> list:
               help="Give the base the thermal tables it lacks ([cabin], [hvac], [pack_thermal], [warm_up] with their "
                    "defaults); default: when the runs' ambient temperatures span 5 K or more.")
 @click.option("--prior", "prior_items", multiple=True, metavar="KEY=SIGMA",
-              help="A Gaussian prior on a fitted parameter around the base's value, SIGMA a fraction of it "
-                   "(e.g. c=0.05 where the base's C is the car's published Cd x A); repeatable.")
+              help="A Gaussian prior on a fitted parameter around the base's value, SIGMA a fraction of it; "
+                   "repeatable; given, these replace the default (c=0.05: C within 5 % of the base's Cd x A).")
+@click.option("--no-prior", "no_prior", is_flag=True,
+              help="Fit without any prior (not even the default c=0.05): the runs alone.")
 def calibrate_cmd(measured, more_measured, base, out, current_sign, parameters, window_s, force, as_json, repair,
-                  grade_smoothing_m, ambient_c, hvac_first, thermal, prior_items):
+                  grade_smoothing_m, ambient_c, hvac_first, thermal, prior_items, no_prior):
     """Fit road load, mass, regeneration and auxiliary load (and thermal parameters) to measured runs; write a vehicle file.
 
     The runs are the --measured files and any RUN.csv after them (as a shell pattern gives them).
@@ -825,17 +827,22 @@ def calibrate_cmd(measured, more_measured, base, out, current_sign, parameters, 
 
     measured = _measured_args(measured, more_measured)
     keys = [p.strip() for p in parameters.split(",") if p.strip()] if parameters else None
-    priors = _prior_args(prior_items)
+    priors = _prior_args(prior_items, no_prior)
     _notice_compile()
     calibrate_cli(measured, base, out, current_sign, force, as_json, parameters=keys, window_s=window_s,
                   repair=repair, grade_smoothing_m=grade_smoothing_m, ambient_temperature_c=ambient_c,
                   hvac_first=hvac_first, thermal=thermal, priors=priors)
 
 
-def _prior_args(items) -> dict | None:
-    """``--prior KEY=SIGMA`` options as ``{key: sigma}`` (None without any)."""
+def _prior_args(items, no_prior: bool = False) -> dict | None:
+    """``--prior KEY=SIGMA`` options as ``{key: sigma}``; ``{}`` for ``--no-prior``; None (the
+    calibration's default priors) without either."""
     from tractive._checks import key_numbers
 
+    if no_prior and items:
+        raise InvalidInputError("--no-prior and --prior contradict each other; give one of them")
+    if no_prior:
+        return {}
     return key_numbers(items, "--prior", "c=0.05") or None
 
 

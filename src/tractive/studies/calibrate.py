@@ -256,11 +256,19 @@ def _resolve_parameters(parameters) -> tuple[str, ...]:
     return tuple(k for k in PARAMETERS if k in names)
 
 
+#: Priors used when none are given (``priors=None``): C within 5 % of the base's value, for a base
+#: whose C comes from the car's published drag coefficient and frontal area (a Cd given to two digits
+#: and a frontal area to a few per cent make about 5 %). Applied when C is fitted; ``priors={}``
+#: fits without any. Battery energy alone trades C against A, the regeneration and the losses that
+#: grow with speed (docs/calibration.md, "Priors").
+DEFAULT_PRIORS = {"road_load.c_n_per_m2_per_s2": 0.05}
+
+
 def _resolve_priors(priors, keys: tuple[str, ...]) -> tuple[list[str], list[float]]:
     """The keys and relative sigmas of ``priors`` (``{key or alias: relative sigma}``), each a fitted
-    parameter with a sigma above 0."""
+    parameter with a sigma above 0; ``None``: those of :data:`DEFAULT_PRIORS` that are fitted."""
     if priors is None:
-        return [], []
+        priors = {k: sg for k, sg in DEFAULT_PRIORS.items() if k in keys}
     if not isinstance(priors, Mapping):
         raise InvalidInputError(f"priors must be a mapping of parameter to relative sigma, got {type(priors).__name__}")
     out_keys, out_sigmas = [], []
@@ -714,7 +722,8 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         0.05}`` where the base's C comes from the car's published drag coefficient and frontal
         area). The fit is then the maximum a posteriori one: a first fit without the priors gives
         the residuals' noise variance ``s^2``, and the second adds one row ``s (x - x_base) /
-        (sigma x_base)`` per prior. Default: none. The standard errors then include the prior.
+        (sigma x_base)`` per prior. The standard errors then include the prior. Default (``None``):
+        :data:`DEFAULT_PRIORS` on the parameters fitted (C within 5 %); ``{}``: no prior.
 
     Notes
     -----
@@ -770,11 +779,16 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         keys = keys + tuple(k for k in auto_thermal if k not in keys)
 
     prior_keys, prior_sigmas = _resolve_priors(priors, keys)
-    for k in prior_keys:
+    for k in list(prior_keys):
         centre = PARAMETERS[k].value(base_rl)
         if not (math.isfinite(centre) and centre != 0.0):
-            raise InvalidInputError(f"prior on {k}: the base's value is {centre:g}; a prior relative to it needs a "
-                                    "finite value other than 0")
+            if priors is not None:
+                raise InvalidInputError(f"prior on {k}: the base's value is {centre:g}; a prior relative to it needs "
+                                        "a finite value other than 0")
+            # a default prior has nothing to be relative to: the fit goes without it, and says so
+            prior_sigmas.pop(prior_keys.index(k))
+            prior_keys.remove(k)
+            notes.append(f"no default prior on {k}: the base's value is {centre:g}")
     check_window_memory(runs, window_s, len(keys))
     preps = [_prepare(r, window_s) for r in runs]
     n_windows = sum(p.n_windows for p in preps)
