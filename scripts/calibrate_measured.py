@@ -181,7 +181,8 @@ def calibrate_holding(runs, base, params, window_s: float, names, priors=None):
     while True:
         try:
             cal = calibrate(runs, base, parameters=keys, window_s=window_s,
-                            priors={k: v for k, v in (priors or {}).items() if parameter_keys([k])[0] in keys} or None)
+                            priors=None if priors is None else
+                            {k: v for k, v in priors.items() if parameter_keys([k])[0] in keys})
             break
         except InvalidInputError as exc:
             text = str(exc)
@@ -218,12 +219,18 @@ def main(argv=None) -> int:
                              "the share-only regeneration model")
     parser.add_argument("--prior", action="append", default=[], metavar="KEY=SIGMA",
                         help="a prior on a fitted parameter around the base's value, SIGMA a fraction of it "
-                             "(calibrate's priors; e.g. c=0.05); repeatable")
+                             "(calibrate's priors; e.g. c=0.05); repeatable; given, they replace calibrate's default")
+    parser.add_argument("--no-prior", action="store_true",
+                        help="fit without any prior (calibrate's priors={}; the default is C within 5 %%)")
     parser.add_argument("--other-cycles", action="store_true",
                         help="also print the consumption of the car calibrated on all four runs on other built-in cycles")
     args = parser.parse_args(argv)
     try:
-        priors = key_numbers(args.prior, "--prior", "c=0.05")
+        priors = key_numbers(args.prior, "--prior", "c=0.05") or None
+        if args.no_prior:
+            if priors:
+                raise InvalidInputError("--no-prior and --prior contradict each other; give one of them")
+            priors = {}
     except InvalidInputError as exc:
         parser.error(str(exc))
 

@@ -6,7 +6,7 @@ Development-time only (the trips are not shipped and no test reads them)::
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --hold road_load.c_n_per_m2_per_s2
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --set cabin.solar_load_w=500
-    PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --prior c=0.05
+    PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --no-prior
 
 For each trip: ``calibrate`` on the other trips with the base preset and every default (what
 ``tractive calibrate --measured ... --base bmw_i3_60ah_2014`` does), then ``simulate`` the trip from
@@ -14,7 +14,8 @@ time, speed, altitude and ambient temperature only with ``on_limit='continue'`` 
 simulate --vehicle fitted.toml --cycle TRIP.csv --on-limit continue`` does), and print the error of
 the trip's battery energy. ``--hold KEY`` leaves a default parameter out of the fit (held at the
 base's value) and ``--set KEY=VALUE`` changes the base (given the thermal tables it lacks at their
-defaults first) and ``--prior KEY=SIGMA`` adds calibrate's prior (``tractive calibrate --prior``):
+defaults first), ``--prior KEY=SIGMA`` replaces calibrate's default prior (C within 5 % of the base's
+value; ``tractive calibrate --prior``) and ``--no-prior`` fits without any:
 what-ifs, not the judged command.
 """
 
@@ -48,7 +49,10 @@ def main(argv=None) -> int:
     parser.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                         help="a value of the base vehicle (a number; repeatable)")
     parser.add_argument("--prior", action="append", default=[], metavar="KEY=SIGMA",
-                        help="a prior around the base's value, SIGMA a fraction of it (repeatable)")
+                        help="a prior around the base's value, SIGMA a fraction of it (repeatable; given, "
+                             "they replace calibrate's default)")
+    parser.add_argument("--no-prior", action="store_true",
+                        help="fit without any prior (the default is calibrate's: C within 5 %%)")
     args = parser.parse_args(argv)
     try:
         return leave_one_out(args)
@@ -58,7 +62,11 @@ def main(argv=None) -> int:
 
 def leave_one_out(args) -> int:
     """Print each trip's error, then the seasons' mean |error| and the worst."""
-    priors = key_numbers(args.prior, "--prior", "c=0.05")
+    priors = key_numbers(args.prior, "--prior", "c=0.05") or None
+    if args.no_prior:
+        if priors:
+            raise InvalidInputError("--no-prior and --prior contradict each other; give one of them")
+        priors = {}
     paths = sorted(args.trips.glob("*.csv"))
     if not paths:
         raise InvalidInputError(f"no trips (*.csv) in {args.trips}")
@@ -78,7 +86,7 @@ def leave_one_out(args) -> int:
     for path in paths:
         others = [runs[name] for name in runs if name != path.stem]
         fitted = calibrate(others, base, parameters=parameters, thermal=True if parameters else None,
-                           priors=priors or None).vehicle
+                           priors=priors).vehicle
         result = simulate(fitted, read_cycle_csv(path), on_limit="continue")
         predicted = result.summary["battery_terminal_energy_j"]
         errors[path.stem] = 100.0 * (predicted / runs[path.stem].energy_j - 1.0)
