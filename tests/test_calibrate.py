@@ -697,6 +697,12 @@ def test_hvac_first_then_the_rest(thermal_truth, thermal_runs):
     assert hv["cabin.conductance_w_per_k"]["value"] == pytest.approx(120.0, rel=2e-3)
     assert "cabin.conductance_w_per_k" not in cal.report["parameters"]
     assert cal.vehicle.cabin.conductance_w_per_k == pytest.approx(120.0, rel=2e-3)
+    # every parameter of the first fit is held in the second (the A/C COP is also a default thermal
+    # parameter of the fit to battery energy, and is not fitted twice)
+    assert "hvac.ac_carnot_fraction" in hv
+    for key, entry in hv.items():
+        assert key not in cal.report["parameters"], key
+        assert PARAMETERS[key].value(cal.vehicle) == pytest.approx(entry["value"], rel=1e-12), key
     text = format_report(cal.report)
     assert "HVAC model fitted to the logged HVAC power first" in text
 

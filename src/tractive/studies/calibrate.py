@@ -775,7 +775,9 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         keys = tuple(k for k in keys if k not in held)
     auto_thermal = ()
     if parameters is None:
-        auto_thermal = _default_thermal_parameters(base_rl, runs)
+        # the thermal defaults, less what the HVAC-first fit has fitted (held now, as documented)
+        first = () if hvac_report is None else tuple(hvac_report["parameters"])
+        auto_thermal = tuple(k for k in _default_thermal_parameters(base_rl, runs) if k not in first)
         keys = keys + tuple(k for k in auto_thermal if k not in keys)
 
     prior_keys, prior_sigmas = _resolve_priors(priors, keys)
