@@ -64,6 +64,11 @@ def test_limits_in_a_batch():
     assert list(t["status"]) == ["trace_miss", "ok"]
     with pytest.raises(InfeasibleDemandError, match="variant 0 on us06: the vehicle cannot follow"):
         simulate_batch(grippy, load_cycle("us06"), weak, on_limit="error")
+    with pytest.raises(InfeasibleDemandError, match=r"variant 0 on us06: .* s; lower the demand$") as err:
+        simulate_batch(grippy, load_cycle("us06"), weak, on_limit="error", limit_advice="; lower the demand")
+    assert "on_limit" not in str(err.value)
+    with pytest.raises(InvalidInputError, match="^limit_advice must be a string"):
+        simulate_batch(grippy, load_cycle("us06"), weak, limit_advice=None)
 
 
 @pytest.mark.parametrize("variations, message", [

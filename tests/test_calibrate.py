@@ -558,6 +558,7 @@ def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, c
                  "--measured", str(csv_runs[0])]) == 2
     err = capsys.readouterr().err
     assert "cannot follow" in err and "Traceback" not in err and err.count("\n") == 1
+    assert "on_limit" not in err and "on-limit" not in err  # options validate does not have
 
 
 def test_measured_run_repair_fills_the_electrical_columns(runs, tmp_path, capsys):

@@ -127,6 +127,24 @@ def test_coast_down_coefficients_equal_the_body_they_come_from():
         assert b[key] == pytest.approx(a[key], rel=1e-12)
 
 
+def test_a_caller_gives_its_own_advice_for_a_trace_miss():
+    from tractive.chain.simulate import ON_LIMIT_ADVICE
+
+    weak = CAR.replace(**{"motor.max_power_w": 40e3})
+    cycle = load_cycle("us06")
+    with pytest.raises(InfeasibleDemandError) as default:
+        simulate(weak, cycle)
+    assert str(default.value).endswith(ON_LIMIT_ADVICE)
+    with pytest.raises(InfeasibleDemandError) as own:
+        simulate(weak, cycle, limit_advice="; raise motor.max_power_w")
+    assert str(own.value) == str(default.value).removesuffix(ON_LIMIT_ADVICE) + "; raise motor.max_power_w"
+    with pytest.raises(InfeasibleDemandError) as none:
+        simulate(weak, cycle, limit_advice="")
+    assert "on_limit" not in str(none.value) and str(none.value).endswith(" s")
+    with pytest.raises(InvalidInputError, match="^limit_advice must be a string .*got int$"):
+        simulate(CAR, cycle, limit_advice=3)
+
+
 def test_weak_motor_is_a_trace_miss():
     weak = CAR.replace(**{"motor.max_power_w": 40e3})
     cycle = load_cycle("us06")

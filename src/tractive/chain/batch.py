@@ -19,7 +19,8 @@ from tractive.cycles.cycle import DriveCycle
 from tractive.errors import InfeasibleDemandError, InvalidInputError
 from tractive._checks import check_memory
 from tractive._progress import Progress
-from tractive.chain.simulate import BYTES_PER_SAMPLE, check_run_arguments, raise_for_kernel_problems, simulation_result
+from tractive.chain.simulate import (BYTES_PER_SAMPLE, ON_LIMIT_ADVICE, check_limit_advice, check_run_arguments,
+                                     raise_for_kernel_problems, simulation_result)
 from tractive.vehicle.params import Vehicle
 
 __all__ = ["BatchResult", "simulate_batch", "BATCH_COLUMNS"]
@@ -76,7 +77,8 @@ def _chunk_table(summary: np.ndarray, cycle: DriveCycle, start: int) -> dict:
 
 
 def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit: str = "continue",
-                   chunk_size: int = 20_000, series_for=(), progress: bool = False) -> BatchResult:
+                   chunk_size: int = 20_000, series_for=(), progress: bool = False,
+                   limit_advice: str = ON_LIMIT_ADVICE) -> BatchResult:
     """Simulate many vehicle variants over one or more cycles.
 
     Parameters
@@ -100,6 +102,10 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
     progress
         Show the progress over chunks and cycles on stderr (a bar on a terminal, else a line a
         second) when there is more than one.
+    limit_advice
+        The end of the :class:`InfeasibleDemandError` message under ``on_limit='error'``: what the
+        user can do about it (default :data:`~tractive.chain.simulate.ON_LIMIT_ADVICE`; a caller
+        that offers no ``on_limit`` option passes its own).
 
     Returns
     -------
@@ -111,6 +117,7 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
         raise InvalidInputError("no cycles given")
     for c in cycle_list:
         check_run_arguments(c, on_limit)
+    check_limit_advice(limit_advice)
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise InvalidInputError(f"chunk_size must be a whole number >= 1, got {chunk_size!r}")
     if isinstance(vehicles, Vehicle):
@@ -164,7 +171,8 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
                 for j in range(summary.shape[0]):
                     if summary[j, engine.SUMMARY_COLUMNS.index("limited_steps_in_cycle")] > 0:
                         raise_for_kernel_problems(summary[j], cycle, on_limit, 0.0, 0.0,
-                                                  label=f"variant {start + j} on {cycle.name}: ")
+                                                  label=f"variant {start + j} on {cycle.name}: ",
+                                                  limit_advice=limit_advice)
             table = _chunk_table(summary, cycle, start)
             for key, values in (variations or {}).items():
                 table[key] = (pack.choice_codes(key, values, n) if key in pack.VARIABLE_CHOICES

@@ -55,6 +55,7 @@ from tractive.output.results import MODES, EnergyLedger, LedgerEntry, Simulation
 from tractive.vehicle.params import Vehicle
 
 __all__ = ["simulate", "ON_LIMIT_CHOICES", "check_run_arguments", "check_vehicle", "raise_for_kernel_problems",
+           "ON_LIMIT_ADVICE", "check_limit_advice",
            "engine_needs_compiling", "COMPILE_NOTICE", "BYTES_PER_SAMPLE", "THERMAL_COLUMNS", "THERMAL_SUMMARY",
            "uses_thermal_models"]
 
@@ -166,10 +167,22 @@ def check_run_arguments(cycle, on_limit: str) -> None:
         raise InvalidInputError(f"on_limit must be one of {', '.join(ON_LIMIT_CHOICES)}, got {on_limit!r}")
 
 
+def check_limit_advice(limit_advice) -> None:
+    """Refuse a ``limit_advice`` that is not a string."""
+    if not isinstance(limit_advice, str):
+        raise InvalidInputError(f"limit_advice must be a string (the end of a trace-miss message), got "
+                                f"{type(limit_advice).__name__}")
+
+
 def raise_for_kernel_problems(row: np.ndarray, cycle: DriveCycle, on_limit: str, capacity_ah: float, soc0: float,
-                              label: str = "", *, out_of_charge: bool = True) -> None:
+                              label: str = "", *, out_of_charge: bool = True,
+                              limit_advice: str = ON_LIMIT_ADVICE) -> None:
     """Raise the error a kernel summary row calls for: a trace miss (``on_limit='error'``, or a
-    step that no speed could satisfy) or, unless ``out_of_charge`` is false, a battery out of charge."""
+    step that no speed could satisfy) or, unless ``out_of_charge`` is false, a battery out of charge.
+
+    ``limit_advice`` ends the message of a trace miss under ``on_limit='error'`` (what to do about
+    it; default :data:`ON_LIMIT_ADVICE`): a caller whose user has no ``--on-limit`` option passes
+    its own (or ``""``)."""
     def col(name):
         return row[engine.SUMMARY_COLUMNS.index(name)]
 
@@ -183,7 +196,7 @@ def raise_for_kernel_problems(row: np.ndarray, cycle: DriveCycle, on_limit: str,
             unit, scale = _LIMIT_UNITS[name]
             parts.append(f"{_LIMIT_LABELS.get(name, name)} exceeded in {int(count)} step(s) from t = {col('limit_first_s_' + key):g} s, "
                          f"worst by {col('limit_worst_' + key) * scale:.3g} {unit} at t = {col('limit_worst_s_' + key):g} s")
-        advice = ON_LIMIT_ADVICE if on_limit == "error" else ", even at the lowest speed it could reach"
+        advice = limit_advice if on_limit == "error" else ", even at the lowest speed it could reach"
         raise InfeasibleDemandError(f"{label}the vehicle cannot follow the cycle: " + "; ".join(parts) + advice)
     empty_at = col("battery_out_of_charge_at_s")
     if out_of_charge and np.isfinite(empty_at):
@@ -195,7 +208,8 @@ def raise_for_kernel_problems(row: np.ndarray, cycle: DriveCycle, on_limit: str,
 
 
 def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", initial_soc: float | None = None,
-             stop_at_soc: float | None = None, name: str | None = None) -> SimulationResult:
+             stop_at_soc: float | None = None, name: str | None = None,
+             limit_advice: str = ON_LIMIT_ADVICE) -> SimulationResult:
     """Simulate ``vehicle`` over ``cycle`` with the backward chain.
 
     Parameters
@@ -220,6 +234,10 @@ def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", in
         the start SOC.
     name
         Name of the run (default: ``'<vehicle> on <cycle>'``).
+    limit_advice
+        The end of the :class:`InfeasibleDemandError` message of a trace miss under
+        ``on_limit='error'``: what the user can do about it (default :data:`ON_LIMIT_ADVICE`, which
+        names ``on_limit='continue'``; a caller that offers no such option passes its own, or ``""``).
 
     Returns
     -------
@@ -227,6 +245,7 @@ def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", in
     """
     check_vehicle(vehicle)
     check_run_arguments(cycle, on_limit)
+    check_limit_advice(limit_advice)
     b = vehicle.battery
     soc0 = b.start_soc if initial_soc is None else initial_soc
     if isinstance(soc0, bool) or not isinstance(soc0, (int, float)):
@@ -249,7 +268,8 @@ def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", in
     summary, series = engine.run_kernel(arrays, cycle, on_limit=on_limit, stop_at_soc=stop_at_soc, series_for=(0,),
                                         series_columns=columns)
     row = summary[0]
-    raise_for_kernel_problems(row, cycle, on_limit, b.capacity_ah, float(soc0), out_of_charge=on_limit == "error")
+    raise_for_kernel_problems(row, cycle, on_limit, b.capacity_ah, float(soc0), out_of_charge=on_limit == "error",
+                              limit_advice=limit_advice)
     steps = int(row[engine.SUMMARY_COLUMNS.index("steps_done")])
     return simulation_result(vehicle, cycle, name, row, series[0, :steps], float(soc0), columns=columns)
 

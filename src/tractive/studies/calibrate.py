@@ -444,12 +444,12 @@ def _simulated_step_energy_j(vehicle: Vehicle, run: MeasuredRun, fitting: bool =
     A vehicle that cannot follow the trace is an :class:`InvalidInputError` naming the run, worded
     for the vehicle being fitted (``fitting``) or for a vehicle being checked.
     """
-    from tractive.chain.simulate import ON_LIMIT_ADVICE, simulate
+    from tractive.chain.simulate import simulate
 
-    try:
-        result = simulate(vehicle, run.cycle, on_limit="error")
+    try:  # no on_limit advice: the messages below say what to do
+        result = simulate(vehicle, run.cycle, on_limit="error", limit_advice="")
     except InfeasibleDemandError as exc:
-        reason = str(exc).removesuffix(ON_LIMIT_ADVICE)
+        reason = str(exc)
         if fitting:
             raise InvalidInputError(
                 f"measured run '{printable(run.name)}': the vehicle being fitted cannot follow the measured speed "

@@ -218,21 +218,24 @@ def reference_points() -> pd.DataFrame:
 
 # -- predictions -------------------------------------------------------------------------------
 
-def cycle_summary(vehicle, cycle_name: str, cache: dict | None = None) -> dict:
+def cycle_summary(vehicle, cycle_name: str, cache: dict | None = None, *, limit_advice: str | None = None) -> dict:
     """Summary of :func:`tractive.simulate` of ``vehicle`` on the built-in cycle ``cycle_name``,
-    from the full pack; with ``cache`` (a dict) each (vehicle, cycle) is simulated once."""
-    return _simulate(vehicle, cycle_name, cache)
+    from the full pack; with ``cache`` (a dict) each (vehicle, cycle) is simulated once.
+    ``limit_advice``: the end of the message of a vehicle that cannot follow the cycle (default:
+    :func:`tractive.simulate`'s)."""
+    return _simulate(vehicle, cycle_name, cache, limit_advice=limit_advice)
 
 
-def _simulate(vehicle, cycle_name: str, cache: dict | None = None) -> dict:
+def _simulate(vehicle, cycle_name: str, cache: dict | None = None, *, limit_advice: str | None = None) -> dict:
     from tractive.cycles.library import load_cycle
-    from tractive.chain.simulate import simulate
+    from tractive.chain.simulate import ON_LIMIT_ADVICE, simulate
 
+    advice = ON_LIMIT_ADVICE if limit_advice is None else limit_advice
     if cache is None:
-        return simulate(vehicle, load_cycle(cycle_name)).summary
+        return simulate(vehicle, load_cycle(cycle_name), limit_advice=advice).summary
     key = (vehicle, cycle_name)  # vehicles are immutable and hashable
     if key not in cache:
-        cache[key] = simulate(vehicle, load_cycle(cycle_name)).summary
+        cache[key] = simulate(vehicle, load_cycle(cycle_name), limit_advice=advice).summary
     return cache[key]
 
 

@@ -60,7 +60,6 @@ import numpy as np
 import pandas as pd
 
 from tractive._checks import check_scalar
-from tractive.chain.simulate import ON_LIMIT_ADVICE
 from tractive.errors import InfeasibleDemandError, InvalidInputError
 from tractive.studies.epa import (CHARGER_EFFICIENCY, KM_PER_MILE, WH_PER_GALLON_GASOLINE_EQUIVALENT, cycle_summary,
                                   load_preset_references, reference_points)
@@ -139,11 +138,10 @@ def label_figures(vehicle: Vehicle, *, charger_efficiency: float = CHARGER_EFFIC
     runs = {}
     for key, name in LABEL_CYCLES.items():
         try:
-            runs[key] = cycle_summary(vehicle, name, cache)
-        except InfeasibleDemandError as exc:  # not "use on_limit='continue'": a label drives the whole trace
-            raise InfeasibleDemandError(f"{vehicle.name} cannot drive {name} as the label test does: "
-                                        f"{str(exc).removesuffix(ON_LIMIT_ADVICE)}; a label needs the trace followed "
-                                        "throughout") from None
+            # not "use on_limit='continue'": a label drives the whole trace
+            runs[key] = cycle_summary(vehicle, name, cache, limit_advice="; a label needs the trace followed throughout")
+        except InfeasibleDemandError as exc:
+            raise InfeasibleDemandError(f"{vehicle.name} cannot drive {name} as the label test does: {exc}") from None
     dc = {k: s["consumption_wh_per_km"] for k, s in runs.items()}
     chem = {k: s["consumption_chemical_wh_per_km"] for k, s in runs.items()}
     for key, value in chem.items():

@@ -679,14 +679,11 @@ def _compute_chunk(vehicle, cycles, variations: dict, start: int, on_limit: str)
 
     try:
         table = simulate_batch(vehicle, list(cycles), variations, on_limit=on_limit,
-                               chunk_size=max(1, max(np.size(v) for v in variations.values()))).table
+                               chunk_size=max(1, max(np.size(v) for v in variations.values())),
+                               limit_advice='. Set on_limit = "continue" in the spec to run such variants at the '
+                                            "achievable speed (their rows say so)").table  # the spec's key
     except InfeasibleDemandError as exc:  # number the variant within the sweep, not within the chunk
-        from tractive.chain.simulate import ON_LIMIT_ADVICE
-
         message = re.sub(r"^variant (\d+) on", lambda m: f"variant {int(m.group(1)) + start} on", str(exc))
-        if message.endswith(ON_LIMIT_ADVICE):  # the spec's key, not an option the sweep command lacks
-            message = (message.removesuffix(ON_LIMIT_ADVICE) + '. Set on_limit = "continue" in the spec to run such '
-                       "variants at the achievable speed (their rows say so)")
         raise InfeasibleDemandError(message) from None
     table["variant"] = table["variant"].to_numpy() + start
     cols = ["variant", "cycle", *variations, *(c for c in BATCH_COLUMNS if c in table.columns and c not in variations)]
