@@ -695,3 +695,13 @@ def test_on_limit_continue_goes_past_an_empty_pack_and_an_unreachable_speed(tmp_
     warning = captured.err.strip().splitlines()[-1]
     assert warning.startswith(f"warning: the pack is empty (SOC below 0) at t = {at:g} s, after {where / 1e3:.2f} km")
     assert abs(s["energy_balance_residual_relative"]) < 1e-9
+    # three hours down a 6 % slope from the top of the SOC window: regen fills it, in the words simulate uses for an error
+    t = np.arange(0.0, 3 * 3600.0)
+    pd.DataFrame({"time_s": t, "speed_kmh": 54.0, "grade": -0.06}).to_csv(tmp_path / "down.csv", index=False)
+    down = ["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", str(tmp_path / "down.csv"), "--json"]
+    assert main(down) == 3
+    assert "the battery is overfull (SOC above 1) at t = " in capsys.readouterr().err
+    assert main([*down, "--on-limit", "continue"]) == 0
+    captured = capsys.readouterr()
+    at = json.loads(captured.out)["battery_out_of_charge_at_s"]
+    assert captured.err.strip().splitlines()[-1].startswith(f"warning: the pack is overfull (SOC above 1) at t = {at:g} s")

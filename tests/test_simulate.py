@@ -257,6 +257,16 @@ def test_an_empty_battery_is_refused():
         simulate(CAR, long)
 
 
+def test_a_pack_charged_beyond_full_is_refused_with_the_same_words_as_the_cli():
+    from tractive.chain.simulate import pack_state
+
+    assert pack_state(-0.01) == "empty (SOC below 0)" and pack_state(0.2) == "overfull (SOC above 1)"
+    t = np.arange(0.0, 3600.0 * 3, 1.0)  # three hours down a 6 % slope at 15 m/s from a full pack: regen fills it
+    downhill = DriveCycle("downhill", t, np.full(t.size, 15.0), grade_rad=np.full(t.size, -math.atan(0.06)))
+    with pytest.raises(InfeasibleDemandError, match=r"the battery is overfull \(SOC above 1\) at t = "):
+        simulate(CAR, downhill, initial_soc=1.0)
+
+
 def test_stop_at_soc_cuts_the_run():
     long = load_cycle("hwfet").repeat(20)
     r = simulate(CAR, long, stop_at_soc=0.5)

@@ -55,7 +55,7 @@ from tractive.output.results import MODES, EnergyLedger, LedgerEntry, Simulation
 from tractive.vehicle.params import Vehicle
 
 __all__ = ["simulate", "ON_LIMIT_CHOICES", "check_run_arguments", "check_vehicle", "raise_for_kernel_problems",
-           "ON_LIMIT_ADVICE", "check_limit_advice",
+           "ON_LIMIT_ADVICE", "check_limit_advice", "pack_state",
            "engine_needs_compiling", "COMPILE_NOTICE", "BYTES_PER_SAMPLE", "THERMAL_COLUMNS", "THERMAL_SUMMARY",
            "uses_thermal_models"]
 
@@ -167,6 +167,12 @@ def check_run_arguments(cycle, on_limit: str) -> None:
         raise InvalidInputError(f"on_limit must be one of {', '.join(ON_LIMIT_CHOICES)}, got {on_limit!r}")
 
 
+def pack_state(soc_min_reached: float) -> str:
+    """How a pack that ran out of charge is named in messages: ``'empty (SOC below 0)'`` when the
+    lowest SOC reached (``soc_min_reached``, a fraction) is below 0, else ``'overfull (SOC above 1)'``."""
+    return "empty (SOC below 0)" if soc_min_reached < 0.0 else "overfull (SOC above 1)"
+
+
 def check_limit_advice(limit_advice) -> None:
     """Refuse a ``limit_advice`` that is not a string."""
     if not isinstance(limit_advice, str):
@@ -200,7 +206,7 @@ def raise_for_kernel_problems(row: np.ndarray, cycle: DriveCycle, on_limit: str,
         raise InfeasibleDemandError(f"{label}the vehicle cannot follow the cycle: " + "; ".join(parts) + advice)
     empty_at = col("battery_out_of_charge_at_s")
     if out_of_charge and np.isfinite(empty_at):
-        state = "empty (SOC below 0)" if col("soc_min_reached") < 0.0 else "overfull (SOC above 1)"
+        state = pack_state(col("soc_min_reached"))
         raise InfeasibleDemandError(
             f"{label}the battery is {state} at t = {empty_at:g} s: the cycle needs more charge than the pack can "
             f"give or take (capacity {capacity_ah:g} A h, start SOC {soc0:g}); use a shorter cycle or a larger pack"

@@ -425,7 +425,9 @@ def _note_continued(s: dict) -> None:
                    f"limits allow, {s['distance_m'] / 1e3:.2f} of the cycle's {s['cycle_distance_m'] / 1e3:.2f} km "
                    "(trace_miss_s)", err=True)
     if s.get("battery_out_of_charge_at_s") is not None:
-        state = "empty (SOC below 0)" if s["soc_min_reached"] < 0.0 else "overfull (SOC above 1)"
+        from tractive.chain.simulate import pack_state
+
+        state = pack_state(s["soc_min_reached"])
         click.echo(f"warning: the pack is {state} at t = {s['battery_out_of_charge_at_s']:g} s, after "
                    f"{s['battery_out_of_charge_distance_m'] / 1e3:.2f} km (start SOC {s['soc_start']:.4g}); the run went on "
                    "to the end of the cycle, so the energies are what the cycle needs, not what this pack can give "
