@@ -291,6 +291,60 @@ def test_reversed_current_sign_is_caught(true_vehicle, runs, tmp_path):
     np.testing.assert_allclose(right.battery_current_a, udds.battery_current_a, rtol=1e-11)
 
 
+def test_a_voltage_or_current_logged_a_thousand_times_off_is_refused(true_vehicle, runs, tmp_path, capsys):
+    import dataclasses
+    import re
+
+    from tractive.cli.main import main
+    from tractive.studies.calibrate import check_run_fits_pack, energy_traces, validate_measured
+
+    udds = runs[0]
+    # the Bolt's pack (its file): OCV 328.48 to 401.47 V, 0.0315 ohm
+    lo, hi, ohm = 328.481224881, 401.472, 0.0315488470352
+    assert (min(true_vehicle.battery.ocv_v), max(true_vehicle.battery.ocv_v)) == (lo, hi)
+    median = float(np.median(udds.battery_voltage_v))
+    for factor, cause in ((1000.0, r"Logged in mV\? \(1000 times too large"), (1e-3, r"Logged in kV\? \(1000 times too small"),
+                          (2.0, "Logged in mV"), (0.49 * lo / median, "Logged in kV")):
+        off = dataclasses.replace(udds, battery_voltage_v=udds.battery_voltage_v * factor)
+        message = (rf"^measured run 'udds': median battery voltage {median * factor:.6g} V is far outside the pack voltage "
+                   rf"of vehicle '.*' \(open-circuit {lo:.4g} to {hi:.4g} V\); allowed: {0.5 * lo:.4g} to {1.5 * hi:.4g} V "
+                   rf".*{cause}.*another pack")
+        for call in (lambda: validate_measured(true_vehicle, [off]), lambda: energy_traces(true_vehicle, off),
+                     lambda: calibrate([off], true_vehicle, parameters=["a"]), lambda: evaluate_run(true_vehicle, off)):
+            with pytest.raises(InvalidInputError, match=message):
+                call()
+    # inside the bounds the check passes (the run is then simulated as given)
+    for factor in (0.51 * lo / median, 1.49 * hi / median):
+        check_run_fits_pack(dataclasses.replace(udds, battery_voltage_v=udds.battery_voltage_v * factor), true_vehicle)
+    # a current in mA: above the short-circuit current E/R, which no pack passes
+    short_circuit = hi / ohm
+    milli = dataclasses.replace(udds, battery_current_a=udds.battery_current_a * 1000.0)
+    peak = int(np.argmax(np.abs(milli.battery_current_a)))
+    with pytest.raises(InvalidInputError, match=rf"^measured run 'udds': battery current {milli.battery_current_a[peak]:.6g} A at "
+                       rf"t = {udds.time_s[peak]:g} s is above the short-circuit current .*, {re.escape(f'{short_circuit:.4g}')} A .*mA"):
+        validate_measured(true_vehicle, [milli])
+    for amps, refused in ((0.99 * short_circuit, False), (-1.01 * short_circuit, True)):
+        current = udds.battery_current_a.copy()
+        current[5] = amps
+        one = dataclasses.replace(udds, battery_current_a=current)
+        if refused:
+            with pytest.raises(InvalidInputError, match="short-circuit current"):
+                check_run_fits_pack(one, true_vehicle)
+        else:
+            check_run_fits_pack(one, true_vehicle)
+    with pytest.raises(InvalidInputError, match="^vehicle must be a tractive Vehicle, got str"):
+        check_run_fits_pack(udds, "chevrolet_bolt_2017")
+    # the command line: one line naming the file, status 2
+    vehicle_file = true_vehicle.write_toml(tmp_path / "true.toml")
+    path = write_run(dataclasses.replace(udds, battery_voltage_v=udds.battery_voltage_v * 1000.0), tmp_path / "mv.csv")
+    for args in (["validate", "--vehicle", str(vehicle_file)],
+                 ["calibrate", "--base", str(vehicle_file), "--out", str(tmp_path / "fit.toml"), "--parameters", "a"]):
+        assert main([*args, "--measured", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert f"measured run 'mv' ({path})" in err and "Logged in mV?" in err and err.count("\n") == 1
+    assert not (tmp_path / "fit.toml").exists()
+
+
 def test_bad_arguments(true_vehicle, runs):
     with pytest.raises(InvalidInputError, match=r"unknown calibration parameter 'mas'.*did you mean 'mass'"):
         calibrate(runs, true_vehicle, parameters=["mas"])

@@ -101,6 +101,8 @@ __all__ = [
     "format_measured",
     "sample_power_w",
     "standstill_power_w",
+    "MEASURED_VOLTAGE_FACTORS",
+    "check_run_fits_pack",
 ]
 
 #: Length of the energy windows of the residual [s].
@@ -432,6 +434,66 @@ def check_current_sign_of_run(prep: _Prepared, simulated_j: np.ndarray, who: str
             "--current-sign)")
 
 
+#: Bounds of a measured run's median battery voltage, as factors of the lowest and highest
+#: open-circuit voltage of the vehicle's pack (over SOC 0 to 1). Below half the EMF a pack gives
+#: less power the more current it passes (its maximum power point is at half its EMF), and a charge
+#: raises a cell at most to about 1.2-1.5 times its OCV (4.2 V over 3.0-3.6 V NMC, 3.65 V over
+#: 2.5-3.3 V LFP); the median of a run, mostly at moderate currents, is far inside both. A voltage
+#: logged in mV (or kV) is 1000 times outside them.
+MEASURED_VOLTAGE_FACTORS = (0.5, 1.5)
+
+
+def check_run_fits_pack(run: MeasuredRun, vehicle: Vehicle) -> None:
+    """Refuse a measured run whose voltage or current cannot be that of ``vehicle``'s pack.
+
+    * The median measured battery voltage must lie within :data:`MEASURED_VOLTAGE_FACTORS` of the
+      pack's open-circuit voltage range (a voltage logged in mV or kV, or a run of a car with
+      another pack voltage, is outside).
+    * The largest measured current (either sign) must not exceed the pack's short-circuit current,
+      its highest EMF over its lowest internal resistance (at the reference temperature): no pack
+      with that EMF and resistance passes more, its terminal voltage would be below 0. A current
+      logged in mA is outside it for any run that draws more than about 25 A at some point (the
+      presets' short-circuit currents are 3,400 to 29,000 A; their power-limited currents 3 to 30
+      times less).
+
+    Raises
+    ------
+    InvalidInputError
+        One line naming the run (and its file), both voltages or currents, the allowed range and
+        the likely cause.
+    """
+    if not isinstance(run, MeasuredRun):
+        raise InvalidInputError(f"run must be a MeasuredRun, got {type(run).__name__}")
+    if not isinstance(vehicle, Vehicle):
+        raise InvalidInputError(f"vehicle must be a tractive Vehicle, got {type(vehicle).__name__}")
+    b = vehicle.battery
+    socs = np.concatenate([[0.0, 1.0], b.ocv_soc or (), b.resistance_soc or ()])
+    emf = b.emf_at(socs)
+    lo, hi = float(np.min(emf)), float(np.max(emf))
+    who = f"measured run '{printable(run.name)}'" + (f" ({printable(run.source, 100)})" if run.source else "")
+    pack = f"vehicle '{printable(vehicle.name)}'"
+    volts = float(np.median(run.battery_voltage_v))
+    low, high = MEASURED_VOLTAGE_FACTORS[0] * lo, MEASURED_VOLTAGE_FACTORS[1] * hi
+    if not low <= volts <= high:
+        cause = ("Logged in mV? (1000 times too large: divide battery_voltage_v by 1000)" if volts > high
+                 else "Logged in kV? (1000 times too small: multiply battery_voltage_v by 1000)")
+        raise InvalidInputError(
+            f"{who}: median battery voltage {volts:.6g} V is far outside the pack voltage of {pack} (open-circuit "
+            f"{lo:.4g} to {hi:.4g} V); allowed: {low:.4g} to {high:.4g} V ({MEASURED_VOLTAGE_FACTORS[0]:g} x the lowest "
+            f"to {MEASURED_VOLTAGE_FACTORS[1]:g} x the highest open-circuit voltage: a pack under load stays above half "
+            f"its EMF, one being charged below {MEASURED_VOLTAGE_FACTORS[1]:g} times it). {cause}. Or the run is of a "
+            "car with another pack: use a vehicle whose [battery] matches it")
+    short_circuit_a = hi / float(np.min(b.resistance_at(socs)))
+    amps = np.abs(run.battery_current_a)
+    i = int(np.argmax(amps))
+    if amps[i] > short_circuit_a:
+        raise InvalidInputError(
+            f"{who}: battery current {run.battery_current_a[i]:.6g} A at t = {run.time_s[i]:g} s is above the "
+            f"short-circuit current of the pack of {pack}, {short_circuit_a:.4g} A (its highest EMF {hi:.4g} V over "
+            f"its lowest resistance: no pack with that EMF and resistance passes more); allowed: up to "
+            f"{short_circuit_a:.4g} A either way. Logged in mA? (1000 times too large: divide battery_current_a by 1000)")
+
+
 def _step_energy_j(power_w: np.ndarray, step_s: np.ndarray) -> np.ndarray:
     """Energy of each step from powers at the sample instants (trapezoids) [J]."""
     return 0.5 * (power_w[:-1] + power_w[1:]) * step_s
@@ -745,6 +807,8 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
     window_s = check_scalar("window_s", window_s, "s", gt=0.0)
     keys = _resolve_parameters(parameters)
     base_rl = road_load_form(base)
+    for r in runs:
+        check_run_fits_pack(r, base_rl)
     notes = []
     if thermal is None:
         thermal = _ambient_span_k(runs) >= THERMAL_SPAN_K
@@ -921,6 +985,7 @@ def evaluate_run(vehicle: Vehicle, run: MeasuredRun, *, window_s: float = DEFAUL
     if not isinstance(run, MeasuredRun):
         raise InvalidInputError(f"run must be a MeasuredRun, got {type(run).__name__}")
     window_s = check_scalar("window_s", window_s, "s", gt=0.0)
+    check_run_fits_pack(run, vehicle)
     check_window_memory([run], window_s, 0)
     prep = _prepare(run, window_s)
     simulated = _simulate_windows(vehicle, prep, fitting=False)
@@ -1040,6 +1105,7 @@ def energy_traces(vehicle: Vehicle, run: MeasuredRun) -> tuple[np.ndarray, np.nd
     def cumulative(e_step):
         return np.concatenate([[0.0], np.cumsum(e_step)])
 
+    check_run_fits_pack(run, vehicle)
     measured = _step_energy_j(run.battery_power_w, np.diff(run.time_s))
     return run.time_s, cumulative(measured), cumulative(_simulated_step_energy_j(vehicle, run, fitting=False))
 
