@@ -576,6 +576,10 @@ def test_csv_missing_or_unreadable(tmp_path):
         ("time_s,speed_kmh\n0,0\n1,-3\n", ["negative speed -3", "column 'speed_kmh'", "row 2 (line 3)"]),
         ("time_s,speed_kmh,grade,elevation_m\n0,0,0,0\n1,1,0,0\n", ["more than one grade column (grade, elevation_m)"]),
         ("time_s,speed_kmh,grade_rad\n0,0,0\n1,1,1.6\n", ["grade_rad 1.6", "row 2 (line 3)", "between -pi/2 and pi/2"]),
+        ("time_s,speed_kmh,grade_rad\n0,0,0\n1,1,1.2\n", ["grade_rad 1.2 at row 2 (line 3) would be 257.2 % (68.75 degrees)",
+                                                         "radians, not degrees", "1.2 degrees is 0.02094 rad",
+                                                         "allowed: -0.785398 to 0.785398 (45 degrees, 100 %"]),
+        ("time_s,speed_kmh,grade_rad\n0,0,0\n1,1,-0.79\n", ["grade_rad -0.79 at row 2 (line 3) would be -100.9 % (-45.26 degrees)"]),
         ("time_s,speed_kmh,grade\n0,0,0\n1,1,5\n", ["grade 5 at row 2 (line 3) would be 500 %", "5 % is 0.05",
                                                       "allowed: -1 to 1"]),
         ("time_s,speed_kmh,grade\n0,0,0\n1,1,-1.5\n", ["grade -1.5 at row 2 (line 3) would be -150 %"]),
@@ -606,6 +610,16 @@ def test_an_extra_column_with_a_unit_in_brackets_is_still_ignored(tmp_path):
 def test_a_grade_column_up_to_45_degrees_loads(tmp_path):
     c = read_cycle_csv(write_text(tmp_path, "time_s,speed_kmh,grade\n0,0,0.35\n1,1,-1\n"))
     np.testing.assert_allclose(c.grade_rad, [math.atan(0.35), -math.pi / 4])
+    rad = read_cycle_csv(write_text(tmp_path, f"time_s,speed_kmh,grade_rad\n0,0,{math.atan(1.0)!r}\n1,1,-0.3\n", "r.csv"))
+    np.testing.assert_array_equal(rad.grade_rad, [math.atan(1.0), -0.3])  # the same 45 degrees, in radians
+
+
+def test_a_cycle_steeper_than_a_file_may_be_is_not_written(tmp_path):
+    steep = DriveCycle("steep", [0.0, 1.0, 2.0], [0.0, 1.0, 0.0], grade_rad=[0.0, 0.8, 0.0])
+    with pytest.raises(InvalidInputError, match=r"^cannot write cycle 'steep' as CSV: its grade 0.8 rad at t = 1 s is "
+                       r"steeper .*allowed: -0.785398 to 0.785398 rad"):
+        write_cycle_csv(steep, tmp_path / "steep.csv")
+    assert not (tmp_path / "steep.csv").exists()
 
 
 def test_unknown_extra_columns_are_ignored_even_if_bad(tmp_path):
@@ -627,7 +641,8 @@ def traces(draw):
     steps = draw(st.lists(st.floats(min_value=1e-3, max_value=1e3, **finite), min_size=n - 1, max_size=n - 1))
     time = t0 + np.concatenate([[0.0], np.cumsum(steps)])
     speed = draw(st.lists(st.floats(min_value=0.0, max_value=120.0, **finite), min_size=n, max_size=n))
-    grade = draw(st.lists(st.floats(min_value=-1.5, max_value=1.5, **finite), min_size=n, max_size=n))
+    grade = draw(st.lists(st.floats(min_value=-math.atan(1.0), max_value=math.atan(1.0), **finite), min_size=n,
+                          max_size=n))  # what a file may give (45 degrees)
     return time, np.array(speed), np.array(grade)
 
 

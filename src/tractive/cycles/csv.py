@@ -117,6 +117,9 @@ MAX_ROAD_GRADE = 0.30
 #: Steepest grade a cycle file's ``grade`` column (rise over run) may give (45 degrees): beyond any
 #: road, so a larger value is a percentage, refused.
 MAX_GRADE_COLUMN = 1.0
+#: Steepest angle a cycle file's ``grade_rad`` column may give [rad]: the same 45 degrees (100 %),
+#: so a grade logged in degrees (3 degrees read as 3 rad, or 1.2 as 257 %) is refused.
+MAX_GRADE_RAD_COLUMN = math.atan(MAX_GRADE_COLUMN)
 #: An altitude change between two samples of more than this [m] plus MAX_ROAD_GRADE times the
 #: distance travelled, while moving, is a jump (a spike or a step of the logger), not road: spread
 #: over ALTITUDE_JUMP_SPREAD_M of road and reported. The i3 trips change by at most 0.2 m per second; a GPS fix that changes
@@ -681,14 +684,17 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
                 f"grade is a fraction, 5 % is 0.05; allowed: -{MAX_GRADE_COLUMN:g} to {MAX_GRADE_COLUMN:g} (45 degrees; "
                 "the steepest streets reach about 0.35)")
         grade = np.arctan(grade_raw)
-    elif grade_cols[0] == "grade_rad":  # any angle a DriveCycle takes (write_cycle_csv writes this column)
-        bad = ~(np.abs(grade_raw) < HALF_PI)
-        if bad.any():
+    elif grade_cols[0] == "grade_rad":  # up to 45 degrees, as write_cycle_csv writes it
+        bad = ~(np.abs(grade_raw) <= MAX_GRADE_RAD_COLUMN)
+        if bad.any():  # degrees, most likely
             i = int(np.argmax(bad))
+            g = float(grade_raw[i])
+            steep = (f"would be {100 * math.tan(g):.4g} % ({math.degrees(g):.4g} degrees)" if abs(g) < HALF_PI
+                     else "is not between -pi/2 and pi/2")
             raise InvalidInputError(
-                f"{label}: grade_rad {grade_raw[i]:g} at {where(idx[i])} is not between -pi/2 and pi/2 (radians, "
-                "not degrees)"
-            )
+                f"{label}: grade_rad {g:g} at {where(idx[i])} {steep}; grade_rad is an angle in radians, not degrees "
+                f"({g:g} degrees is {math.radians(g):.4g} rad); allowed: -{MAX_GRADE_RAD_COLUMN:.6g} to "
+                f"{MAX_GRADE_RAD_COLUMN:.6g} (45 degrees, 100 %; the steepest streets reach about 0.34)")
         grade = grade_raw
     try:
         DriveCycle(name=name, time_s=time, speed_m_per_s=speed, source=source)  # time and distance first
@@ -749,7 +755,8 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
       plus 0.1 %);
       Without a speed column, positions (below) give the speed;
     - grade, optional, at most one of ``grade`` (rise over run, a fraction; converted with
-      arctan), ``grade_rad`` (angle, rad) or ``elevation_m`` (a logged altitude, m: the grade is
+      arctan; at most 1, 45 degrees), ``grade_rad`` (angle, rad; at most
+      :data:`MAX_GRADE_RAD_COLUMN`, the same 45 degrees: a larger value is a grade in degrees) or ``elevation_m`` (a logged altitude, m: the grade is
       derived robustly, see the module docstring: jumps spread, changes at standstill ignored,
       the altitude averaged over ``grade_smoothing_m`` metres of road, the grade bounded to
       :data:`MAX_ROAD_GRADE`; over intervals without movement the grade of the last movement is
@@ -808,9 +815,17 @@ def write_cycle_csv(cycle: DriveCycle, path: str | os.PathLike[str], overwrite: 
     samples. The file is written into a temporary file in the same folder and renamed into place,
     so a half-written cycle never has the final name. An existing file is kept
     (:class:`InvalidInputError`) unless ``overwrite`` is true, and only a regular file is replaced.
+    A cycle with a grade steeper than 45 degrees, which :func:`read_cycle_csv` refuses, is refused.
     """
     if not isinstance(cycle, DriveCycle):
         raise InvalidInputError(f"write_cycle_csv needs a DriveCycle, got {type(cycle).__name__}")
+    steep = np.abs(cycle.grade_rad) > MAX_GRADE_RAD_COLUMN
+    if steep.any():  # a file read_cycle_csv would refuse
+        i = int(np.argmax(steep))
+        raise InvalidInputError(
+            f"cannot write cycle '{printable(cycle.name)}' as CSV: its grade {cycle.grade_rad[i]:g} rad at t = "
+            f"{cycle.time_s[i]:g} s is steeper than a cycle file's grade_rad may be; allowed: -{MAX_GRADE_RAD_COLUMN:.6g} "
+            f"to {MAX_GRADE_RAD_COLUMN:.6g} rad (45 degrees, 100 %)")
     p = Path(os.fspath(path))
     try:
         if p.is_dir():
