@@ -356,6 +356,20 @@ def test_bad_arguments(true_vehicle, runs):
         calibrate([runs[0], runs[0]], true_vehicle)
     with pytest.raises(InvalidInputError, match="window_s"):
         calibrate(runs, true_vehicle, window_s=0.0)
+    # a window longer than a run: refused by the fit and by the check alike, naming the shortest run
+    from tractive.studies.calibrate import validate_measured
+
+    shortest = min(runs, key=lambda r: r.duration_s)
+    long = shortest.duration_s + 1.0
+    message = (rf"^window_s = {long:g} s is longer than measured run '{shortest.name}' \({shortest.duration_s:g} s\)"
+               rf".*allowed: above 0 s up to {shortest.duration_s:g} s")
+    with pytest.raises(InvalidInputError, match=message):
+        calibrate(runs, true_vehicle, window_s=long)
+    with pytest.raises(InvalidInputError, match=message):
+        validate_measured(true_vehicle, runs, window_s=long)
+    with pytest.raises(InvalidInputError, match=message):
+        evaluate_run(true_vehicle, shortest, window_s=long)
+    assert evaluate_run(true_vehicle, shortest, window_s=shortest.duration_s)["windows"] == 1
     with pytest.raises(InvalidInputError, match="current_sign must be one of"):
         read_measured_csv("whatever.csv", current_sign="negative")
 
@@ -613,6 +627,15 @@ def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, c
     err = capsys.readouterr().err
     assert "cannot follow" in err and "Traceback" not in err and err.count("\n") == 1
     assert "on_limit" not in err and "on-limit" not in err  # options validate does not have
+    # --window longer than a run: validate refuses it as calibrate does, with status 2 and one line
+    longest = max(pd.read_csv(p)["time_s"].iloc[-1] for p in csv_runs) + 10.0
+    for args in (["validate", "--vehicle", str(vehicle_file)],
+                 ["calibrate", "--base", str(vehicle_file), "--out", str(tmp_path / "w.toml"), "--parameters", "a"]):
+        assert main([*args, "--current-sign", "discharge-negative", "--window", f"{longest:g}",
+                     "--measured", *map(str, csv_runs)]) == 2
+        err = capsys.readouterr().err
+        assert f"window_s = {longest:g} s is longer than measured run" in err and "allowed: above 0 s up to" in err
+        assert err.count("\n") == 1
 
 
 def test_measured_run_repair_fills_the_electrical_columns(runs, tmp_path, capsys):

@@ -103,6 +103,7 @@ __all__ = [
     "standstill_power_w",
     "MEASURED_VOLTAGE_FACTORS",
     "check_run_fits_pack",
+    "check_window",
 ]
 
 #: Length of the energy windows of the residual [s].
@@ -360,6 +361,20 @@ def _apply(base: Vehicle, keys: Sequence[str], x: np.ndarray) -> Vehicle:
 #: the least-squares solver's copies of them (SVD), and per window for the window energies.
 _BYTES_PER_WINDOW_PARAMETER = 64
 _BYTES_PER_WINDOW = 128
+
+
+def check_window(runs, window_s) -> float:
+    """``window_s`` as a float, refused unless it is above 0 and no longer than the shortest run:
+    a run shorter than one window would give a single window of its own length, not of
+    ``window_s`` (the same rule for ``calibrate`` and ``validate``)."""
+    window_s = check_scalar("window_s", window_s, "s", gt=0.0)
+    short = min(runs, key=lambda r: r.duration_s)
+    if window_s > short.duration_s:
+        raise InvalidInputError(
+            f"window_s = {window_s:g} s is longer than measured run '{printable(short.name)}' ({short.duration_s:g} s): "
+            f"the run would not hold one window of that length; allowed: above 0 s up to {short.duration_s:g} s, the "
+            "duration of the shortest run (--window)")
+    return window_s
 
 
 def check_window_memory(runs, window_s: float, n_parameters: int) -> None:
@@ -804,7 +819,7 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise InvalidInputError(f"measured runs must have distinct names; repeated: {', '.join(dup)}")
-    window_s = check_scalar("window_s", window_s, "s", gt=0.0)
+    window_s = check_window(runs, window_s)
     keys = _resolve_parameters(parameters)
     base_rl = road_load_form(base)
     for r in runs:
@@ -984,7 +999,7 @@ def evaluate_run(vehicle: Vehicle, run: MeasuredRun, *, window_s: float = DEFAUL
     windows of the window-mean power difference)."""
     if not isinstance(run, MeasuredRun):
         raise InvalidInputError(f"run must be a MeasuredRun, got {type(run).__name__}")
-    window_s = check_scalar("window_s", window_s, "s", gt=0.0)
+    window_s = check_window([run], window_s)
     check_run_fits_pack(run, vehicle)
     check_window_memory([run], window_s, 0)
     prep = _prepare(run, window_s)
@@ -1119,6 +1134,7 @@ def validate_measured(vehicle: Vehicle, runs: MeasuredRun | Iterable[MeasuredRun
     measured). A vehicle that cannot follow a measured trace is an :class:`InvalidInputError`.
     """
     runs = _run_list(runs, "give at least one measured run (--measured FILE.csv)")
+    window_s = check_window(runs, window_s)  # against the shortest of them, before any run is simulated
     rows = [evaluate_run(vehicle, r, window_s=window_s) for r in runs]
     rated = [r for r in rows if r["energy_error_percent"] is not None]  # (a run with no net energy has none)
     worst = max(rated, key=lambda r: abs(r["energy_error_percent"]), default=None)
@@ -1227,7 +1243,7 @@ def fit_hvac(runs, base: Vehicle, *, parameters=None, window_s: float = DEFAULT_
         raise InvalidInputError("no run logs the HVAC's power (hvac_power_w, or heating_power_w/aircon_power_w)")
     if base.cabin is None or base.hvac is None:
         raise InvalidInputError("the HVAC fit needs a base vehicle with [cabin] and [hvac] tables")
-    window_s = check_scalar("window_s", window_s, "s", gt=0.0)
+    window_s = check_window(runs, window_s)
     auto = parameters is None
     keys = DEFAULT_HVAC_PARAMETERS if auto else _resolve_parameters(parameters)
     wrong = [k for k in keys if k.partition(".")[0] not in ("cabin", "hvac")]
