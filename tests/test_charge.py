@@ -209,6 +209,20 @@ def test_bad_charges():
         charge(low, 0.8, 0.9, parse_charger("dc:50"))
 
 
+def test_a_charger_efficiency_below_one_half_is_refused(capsys):
+    from tractive.cli.main import main
+
+    for key in ("onboard_charger_efficiency", "dc_charger_efficiency"):
+        with pytest.raises(InvalidInputError, match=rf"^charging.{key} = 1e-09 is out of range; allowed: > 0.5 and <= 1 "
+                           r"\(a charger delivering less than half the power it draws would turn more into heat"):
+            Charging(**{key: 1e-9})
+        assert getattr(Charging(**{key: 0.51}), key) == 0.51
+    assert main(["charge", "--vehicle", "chevrolet_bolt_2017", "--from", "0.2", "--to", "0.8", "--charger", "ac:11",
+                 "--set", "charging.onboard_charger_efficiency=0.05"]) == 2
+    err = capsys.readouterr().err
+    assert "charging.onboard_charger_efficiency = 0.05 is out of range" in err and err.count("\n") == 1
+
+
 def test_bad_charging_tables():
     with pytest.raises(InvalidInputError, match="go together"):
         Charging(dc_power_curve_soc=(0.0, 1.0))

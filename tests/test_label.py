@@ -88,6 +88,11 @@ def test_charger_efficiency_scales_the_wall_figures_only():
     assert b["us_label_range_mi"] == a["us_label_range_mi"]  # the range is DC-side
     with pytest.raises(InvalidInputError, match="charger_efficiency"):
         label_figures(bolt, charger_efficiency=1.2)
+    for bad in (1e-9, 0.5, 0.05):  # 0.05: a percentage of 5 read as a fraction, or a typo; no charger converts so little
+        with pytest.raises(InvalidInputError, match=rf"^charger_efficiency = {bad:g} is out of range; allowed: > 0.5 and "
+                           r"<= 1 \(a charger delivering less than half the power it draws"):
+            label_figures(bolt, charger_efficiency=bad, performance=False)
+    assert label_figures(bolt, charger_efficiency=0.51, performance=False)["charger_efficiency"] == 0.51
     with pytest.raises(InvalidInputError, match="Vehicle"):
         label_figures("chevrolet_bolt_2017")
 

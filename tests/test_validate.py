@@ -112,9 +112,13 @@ def test_dc_to_ac():
     assert CHARGER_EFFICIENCY == 0.88
     assert dc_to_ac_wh_per_km(88.0) == pytest.approx(100.0, rel=1e-15)
     assert dc_to_ac_wh_per_km(90.0, 0.9) == pytest.approx(100.0, rel=1e-15)
-    for bad in (0.0, 1.2, math.nan):
-        with pytest.raises(InvalidInputError, match="charger_efficiency"):
+    for bad in (0.0, 1e-9, 0.5, 1.2, math.nan):
+        with pytest.raises(InvalidInputError, match="charger_efficiency .*allowed: > 0.5 and <= 1"):
             dc_to_ac_wh_per_km(90.0, bad)
+    with pytest.raises(InvalidInputError, match=r"charger_efficiency = 0.3 is out of range.*heat"):
+        consumption_table(0.3)
+    with pytest.raises(InvalidInputError, match=r"charger_efficiency = 0.3 is out of range"):
+        charger_sensitivity(pd.DataFrame(), efficiencies=(0.3, 0.88))
 
 
 def test_reference_points_average_several_results():

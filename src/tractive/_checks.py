@@ -54,6 +54,7 @@ def quantity(
     lt: float | None = None,
     le: float | None = None,
     default: Any = dataclasses.MISSING,
+    reason: str = "",
 ):
     """Declare a validated numeric dataclass field.
 
@@ -67,8 +68,12 @@ def quantity(
         Open (``gt``, ``lt``) and closed (``ge``, ``le``) bounds of the allowed range.
     default
         Default value; leave unset for a value that every object must state.
+    reason
+        Why the range is what it is, said in the message of a value outside it (optional).
     """
     meta = {"unit": unit, "description": description, "gt": gt, "ge": ge, "lt": lt, "le": le}
+    if reason:
+        meta["reason"] = reason
     return dataclasses.field(default=default, metadata={"tractive": meta})
 
 
@@ -212,15 +217,17 @@ def describe_range(gt=None, ge=None, lt=None, le=None, unit: str = "") -> str:
     return f"any finite value{u}"
 
 
-def check_scalar(name: str, value: Any, unit: str = "", *, gt=None, ge=None, lt=None, le=None) -> float:
+def check_scalar(name: str, value: Any, unit: str = "", *, gt=None, ge=None, lt=None, le=None,
+                 reason: str = "") -> float:
     """Return ``value`` as a float after checking that it is a finite number in range.
 
     Raises
     ------
     InvalidInputError
-        Naming ``name``, the value, the unit and the allowed range.
+        Naming ``name``, the value, the unit and the allowed range (with ``reason``, why it is
+        that range, when given).
     """
-    allowed = describe_range(gt, ge, lt, le, unit)
+    allowed = describe_range(gt, ge, lt, le, unit) + (f" ({reason})" if reason else "")
     u = f" {unit}" if unit else ""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InvalidInputError(f"{name} must be a number ({allowed}), got {describe_value(value)}")
@@ -322,6 +329,7 @@ class Validated:
                 ge=meta["ge"],
                 lt=meta["lt"],
                 le=meta["le"],
+                reason=meta.get("reason", ""),
             )
             object.__setattr__(self, f.name, checked)
 

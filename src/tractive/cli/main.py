@@ -663,7 +663,8 @@ def performance_cmd(vehicle_arg, grade_speed, out, force, as_json, settings):
 @cli.command("label")
 @click.option("--vehicle", "vehicle_arg", required=True, help="Preset name or vehicle TOML file.")
 @click.option("--charger-efficiency", type=float, default=None,
-              help="Wall-to-battery efficiency (default 0.88, as tractive validate: docs/validation.md).")
+              help="Wall-to-battery efficiency, above 0.5 up to 1 (default 0.88, as tractive validate: "
+                   "docs/validation.md).")
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON on stdout.")
 @_set_option
 def label_cmd(vehicle_arg, charger_efficiency, as_json, settings):

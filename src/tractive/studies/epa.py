@@ -43,6 +43,7 @@ import pandas as pd
 from tractive.errors import InvalidInputError
 from tractive._checks import check_scalar
 from tractive.output.figures.validation import validation_figure_png
+from tractive.vehicle.params import CHARGER_EFFICIENCY_REASON, MIN_CHARGER_EFFICIENCY
 
 __all__ = [
     "CHARGER_EFFICIENCY",
@@ -55,6 +56,7 @@ __all__ = [
     "kwh_per_100mi_to_wh_per_km",
     "epa_result_to_wh_per_km",
     "dc_to_ac_wh_per_km",
+    "check_charger_efficiency",
     "cycle_summary",
     "load_epa_reference",
     "load_preset_references",
@@ -138,9 +140,16 @@ def epa_result_to_wh_per_km(value: float) -> tuple[float, str]:
                             f"kWh/100 mi-like ({_KWH_PER_100MI_BAND[0]:g}-{_KWH_PER_100MI_BAND[1]:g}); refusing to guess")
 
 
+def check_charger_efficiency(charger_efficiency) -> float:
+    """``charger_efficiency`` as a float, refused outside (0.5, 1] with the reason
+    (:data:`tractive.vehicle.params.MIN_CHARGER_EFFICIENCY`)."""
+    return check_scalar("charger_efficiency", charger_efficiency, "", gt=MIN_CHARGER_EFFICIENCY, le=1.0,
+                        reason=CHARGER_EFFICIENCY_REASON)
+
+
 def dc_to_ac_wh_per_km(dc_wh_per_km: float, charger_efficiency: float = CHARGER_EFFICIENCY) -> float:
     """Wall (AC) energy per distance from battery-terminal (DC) energy: ``DC / charger_efficiency``."""
-    eta = check_scalar("charger_efficiency", charger_efficiency, "", gt=0.0, le=1.0)
+    eta = check_charger_efficiency(charger_efficiency)
     return float(dc_wh_per_km) / eta
 
 
@@ -255,7 +264,7 @@ def consumption_table(charger_efficiency: float = CHARGER_EFFICIENCY, *, _refere
     """
     from tractive.vehicle.presets import list_presets, load_vehicle
 
-    eta = check_scalar("charger_efficiency", charger_efficiency, "", gt=0.0, le=1.0)
+    eta = check_charger_efficiency(charger_efficiency)
     refs = reference_points() if _references is None else _references
     by_key = {(r["preset"], r["cycle"]): r for r in refs.to_dict(orient="records")}
     rows = []
@@ -308,7 +317,7 @@ def run_validation(charger_efficiency: float = CHARGER_EFFICIENCY, *, _reference
     from tractive.vehicle.coastdown import coastdown_to_si, vehicle_with_coastdown
     from tractive.vehicle.presets import load_vehicle
 
-    eta = check_scalar("charger_efficiency", charger_efficiency, "", gt=0.0, le=1.0)
+    eta = check_charger_efficiency(charger_efficiency)
     refs = reference_points() if _references is None else _references
     rows = []
     for ref in refs.to_dict(orient="records"):
@@ -380,7 +389,7 @@ def charger_sensitivity(frame: pd.DataFrame, efficiencies=SENSITIVITY_EFFICIENCI
     """Error statistics for other charger efficiencies (the AC prediction is DC / efficiency)."""
     rows = []
     for eta in efficiencies:
-        e = check_scalar("charger_efficiency", eta, "", gt=0.0, le=1.0)
+        e = check_charger_efficiency(eta)
         err = 100.0 * (frame["predicted_dc_wh_per_km"] / e / frame["reference_ac_wh_per_km"] - 1.0)
         ok = (frame["flag"] == "").to_numpy()
         rows.append({

@@ -63,6 +63,7 @@ from tractive._checks import check_scalar
 from tractive.errors import InfeasibleDemandError, InvalidInputError
 from tractive.studies.epa import (CHARGER_EFFICIENCY, KM_PER_MILE, WH_PER_GALLON_GASOLINE_EQUIVALENT, cycle_summary,
                                   load_preset_references, reference_points)
+from tractive.studies.epa import check_charger_efficiency
 from tractive.vehicle.params import Vehicle
 from tractive.output.text import format_rows
 
@@ -134,7 +135,7 @@ def label_figures(vehicle: Vehicle, *, charger_efficiency: float = CHARGER_EFFIC
     """
     if not isinstance(vehicle, Vehicle):
         raise InvalidInputError(f"vehicle must be a tractive Vehicle, got {type(vehicle).__name__}")
-    eta = check_scalar("charger_efficiency", charger_efficiency, "", gt=0.0, le=1.0)
+    eta = check_charger_efficiency(charger_efficiency)
     runs = {}
     for key, name in LABEL_CYCLES.items():
         try:
@@ -275,7 +276,7 @@ def label_validation(charger_efficiency: float = CHARGER_EFFICIENCY, *, cache: d
     """
     from tractive.vehicle.presets import load_vehicle
 
-    eta = check_scalar("charger_efficiency", charger_efficiency, "", gt=0.0, le=1.0)
+    eta = check_charger_efficiency(charger_efficiency)
     cache = {} if cache is None else cache
     refs = reference_points() if references is None else references
     published = load_published_labels().set_index("preset")

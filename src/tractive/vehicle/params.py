@@ -64,6 +64,8 @@ __all__ = [
     "OPTIONAL_SECTIONS",
     "TOP_LEVEL_KEYS",
     "check_efficiency_scale",
+    "MIN_CHARGER_EFFICIENCY",
+    "CHARGER_EFFICIENCY_REASON",
     "check_soc_in_window",
     "limit_or_default",
     "air_density_kg_per_m3",
@@ -82,6 +84,13 @@ DEFAULT_AIR_DENSITY_KG_PER_M3 = 1.225
 #: Standard sea-level pressure and temperature (ISA), at which dry air has the default density [Pa, K].
 STANDARD_PRESSURE_PA = 101325.0
 STANDARD_TEMPERATURE_K = 288.15
+#: Lowest charger efficiency allowed (exclusive): a charger that delivers less than half the power it
+#: draws turns more into heat than into charge; on-board chargers and DC stations convert about
+#: 85-97 %. A value such as 1e-9 (or a percentage read as a fraction of one) is a mistake.
+MIN_CHARGER_EFFICIENCY = 0.5
+#: Why, as said in the message of a charger efficiency outside (0.5, 1].
+CHARGER_EFFICIENCY_REASON = ("a charger delivering less than half the power it draws would turn more into heat than "
+                             "into charge; chargers convert about 85-97 %")
 
 
 # -- the rules between fields, written once: the objects below apply them to their values, the
@@ -658,7 +667,8 @@ class Charging(Validated):
     section: ClassVar[str] = "charging"
     onboard_charger_power_w: float = quantity("W", gt=0.0, le=1e6, default=11000.0,
                                               description="Largest AC power the on-board charger draws from the supply")
-    onboard_charger_efficiency: float = quantity("", gt=0.0, le=1.0, default=0.9,
+    onboard_charger_efficiency: float = quantity("", gt=MIN_CHARGER_EFFICIENCY, le=1.0, default=0.9,
+                                                 reason=CHARGER_EFFICIENCY_REASON,
                                                  description="On-board charger efficiency, AC in to battery terminals")
     max_dc_power_w: float | None = quantity("W", gt=0.0, le=5e6, default=None,
                                             description="Largest DC fast-charging power the vehicle accepts "
@@ -668,7 +678,8 @@ class Charging(Validated):
     dc_power_curve_fraction: tuple | None = table("", ge=0.0, le=1.0, min_size=2, default=None,
                                                   description="DC power at each dc_power_curve_soc, as a fraction "
                                                               "of max_dc_power_w")
-    dc_charger_efficiency: float = quantity("", gt=0.0, le=1.0, default=0.95,
+    dc_charger_efficiency: float = quantity("", gt=MIN_CHARGER_EFFICIENCY, le=1.0, default=0.95,
+                                            reason=CHARGER_EFFICIENCY_REASON,
                                             description="Efficiency of the DC station, grid to its output")
     max_charge_current_a: float | None = quantity("A", gt=0.0, le=1e5, default=None,
                                                   description="Largest charging current (default: no limit)")
