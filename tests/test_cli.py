@@ -82,6 +82,27 @@ def test_force_does_not_leave_an_earlier_result_s_files_beside_a_new_one(tmp_pat
     assert json.loads((out / "summary.json").read_text())["vehicle"] == "2016 Nissan Leaf 24 kWh"
 
 
+def test_a_run_of_another_kind_is_not_written_beside_an_earlier_result(tmp_path, capsys):
+    from tractive.output.figures.cycle import CYCLE_FIGURES
+
+    out = tmp_path / "run"
+    assert main(["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    # the paper's summary and figures would sit beside the Bolt's speed.png, soc.png ... (and `tractive
+    # report` read both); --force replaces files, it does not mix two runs
+    assert main(["paper", "--out", str(out), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert f"holds {CYCLE_FIGURES[0]}" in err and "another kind of run" in err and err.count("\n") == 1, err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    # and the other way round
+    paper = tmp_path / "paper"
+    assert main(["paper", "--out", str(paper)]) == 0
+    capsys.readouterr()
+    assert main(["simulate", "--vehicle", "chevrolet_bolt_2017", "--cycle", "udds", "--out", str(paper), "--force"]) == 2
+    assert "fig5_motor_controller_voltage.png" in capsys.readouterr().err
+    assert main(["paper", "--out", str(paper), "--force"]) == 0  # the same kind of run: replaced
+
+
 def test_json_output(capsys):
     assert main(["paper", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)

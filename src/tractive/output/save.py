@@ -14,7 +14,7 @@ import pandas as pd
 
 from tractive._files import atomic_write, check_finite_table, describe_path, jsonable, output_set, write_json
 from tractive.errors import InvalidInputError
-from tractive.output.figures.paper import figure_names
+from tractive.output.figures.paper import every_figure_name, figure_names
 
 __all__ = ["write_timeseries", "save_result", "RESULT_FILES"]
 
@@ -62,12 +62,14 @@ def save_result(result, out_dir, *, overwrite: bool = False, figures: bool = Tru
     files = [n if n != "timeseries.csv" else series for n in RESULT_FILES]
     names = files + (figure_names(result) if figures else [])
     # files of an earlier result that this one would not replace (the other time-series format, the
-    # figures with figures=False): the folder would mix two runs, and a report read the stale series
-    others = [n for n in (*RESULT_FILES, "timeseries.parquet", *figure_names(result)) if n not in names]
+    # figures with figures=False, the figures of another kind of run: simulate's beside paper's): the
+    # folder would mix two runs, and a report read the stale series or figures
+    others = [n for n in (*RESULT_FILES, "timeseries.parquet", *every_figure_name()) if n not in names]
     stale = [n for n in others if os.path.lexists(os.path.join(os.fspath(out_dir), n))]
     if stale:
         raise InvalidInputError(f"{describe_path(out_dir)} holds {', '.join(stale)} of an earlier result, which this "
-                                "run would not replace (another --format, or --no-figures); remove them or choose "
+                                "run would not replace (another --format, --no-figures, or another kind of run: "
+                                "simulate writes other figures than paper and scenario); remove them or choose "
                                 "another folder")
     # every number checked before anything is written
     jsonable(result.summary, "summary")

@@ -17,7 +17,7 @@ from tractive.physics.roadload import road_load_force_n
 from tractive.vehicle.params import vehicle_from_dict
 from tractive.units import J_PER_KWH, rad_per_s_to_rpm
 
-__all__ = ["figure_names", "plot_result", "plot_drivetrain_result", "result_figures", "drivetrain_figures"]
+__all__ = ["figure_names", "every_figure_name", "plot_result", "plot_drivetrain_result", "result_figures", "drivetrain_figures"]
 
 _BASE_FIGURES = [
     "fig5_motor_controller_voltage.png",
@@ -40,6 +40,14 @@ def figure_names(result) -> list[str]:
     if "road_load_force_at_50_kmh_n" in result.summary:  # the run reports its vehicle's road load
         names.append("road_load.png")
     return names
+
+
+def every_figure_name() -> list[str]:
+    """File names of the figures of every kind of result: a drive cycle's (``simulate``) and a
+    drivetrain run's (``paper``, ``scenario``), with its road-load curve."""
+    from tractive.output.figures.cycle import CYCLE_FIGURES
+
+    return list(dict.fromkeys([*CYCLE_FIGURES, *_BASE_FIGURES, "road_load.png"]))
 
 
 def _shade_regen(ax, t, mode):
