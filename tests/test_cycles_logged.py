@@ -454,3 +454,24 @@ def test_a_semicolon_separated_trip_is_refused_naming_the_separator(tmp_path):
     frame.to_csv(tmp_path / "tab.csv", index=False, sep="\t")
     with pytest.raises(InvalidInputError, match=r"separated by '\\t'"):
         read_cycle_csv(tmp_path / "tab.csv")
+
+
+def test_columns_that_look_like_a_grade_or_the_air_temperature_are_named_when_not_read(tmp_path):
+    """A grade, an altitude or the air temperature under a name the reader does not know is not read
+    (the road level, the air at the default): the note says which columns and the names it reads."""
+    t = np.arange(0.0, 60.0)
+    v = np.full(t.size, 10.0)
+    path = tmp_path / "trip.csv"
+    pd.DataFrame({"time_s": t, "speed_m_per_s": v, "grade_percent": 3.0, "Altitude_m": 500.0 + t,
+                  "temperature_c": -5.0, "battery_temperature_c": 10.0, "cabin_temp": 20.0}).to_csv(path, index=False)
+    c = read_cycle_csv(path)
+    assert np.all(c.grade_rad == 0.0) and c.ambient_temperature_c is None
+    note = repair_note(c.source)
+    assert note is not None
+    assert "'grade_percent', 'altitude_m': the grade is read from grade, grade_rad, elevation_m only" in note
+    assert "'temperature_c': the ambient temperature is read from ambient_temperature_c (degC) only" in note
+    assert "battery_temperature_c" not in note and "cabin_temp" not in note
+    # with a column of each quantity read, nothing to say about the others
+    pd.DataFrame({"time_s": t, "speed_m_per_s": v, "grade": 0.01, "grade_percent": 1.0, "ambient_temperature_c": 5.0,
+                  "temperature_c": 5.0}).to_csv(path, index=False)
+    assert repair_note(read_cycle_csv(path).source) is None

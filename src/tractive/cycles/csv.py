@@ -310,6 +310,13 @@ def _fill_gaps(t: np.ndarray, v: np.ndarray, name: str, label: str, idx, max_gap
 _REPAIRED = " (repaired: "
 _GRADE_NOTE = " (grade from elevation_m: "
 _POSITIONS_NOTE = " (positions: "
+_UNREAD_NOTE = " (columns not read: "
+#: Names of columns that look like a grade or an altitude, or like the air temperature, under a name
+#: the reader does not know (``grade_percent``, ``altitude_m``, ``temperature_c``): without a column it
+#: knows for that quantity, the road is taken as level or the air at the default temperature, and a
+#: note names them.
+_GRADE_LIKE = re.compile(r"(^|[_ ])(grade|slope|gradient|incline|elevation|elev|altitude|alt|height)([_ ]|$)")
+_AMBIENT_LIKE = re.compile(r"(^|[_ ])(ambient|outside|outdoor)([_ ]|$)|^(air[_ ]?)?(temp|temperature)([_ ]|$)")
 
 
 def _repaired_source(source: str, notes: list, marker: str = _REPAIRED) -> str:
@@ -320,7 +327,25 @@ def repair_note(source: str) -> str | None:
     """The line to show a user for a trace whose reading changed or derived something: a repair
     (``repair=True``), the grade from ``elevation_m`` or the check of the positions (None when
     there is nothing to say)."""
-    return f"note: {source}" if any(m in source for m in (_REPAIRED, _GRADE_NOTE, _POSITIONS_NOTE)) else None
+    return (f"note: {source}" if any(m in source for m in (_REPAIRED, _GRADE_NOTE, _POSITIONS_NOTE, _UNREAD_NOTE))
+            else None)
+
+
+def _unread_columns(columns, grade_cols) -> list[str]:
+    """Notes on columns that look like a grade, an altitude or the air temperature under a name the
+    reader does not know, where it read no column of that quantity."""
+    notes = []
+    if not grade_cols:
+        like = [c for c in columns if _GRADE_LIKE.search(c)]
+        if like:
+            notes.append(f"{', '.join(repr(printable(c, 40)) for c in like)}: the grade is read from "
+                         f"{', '.join(GRADE_COLUMNS)} only, so the road is taken as level; rename the column to use it")
+    if AMBIENT_COLUMN not in columns:
+        like = [c for c in columns if _AMBIENT_LIKE.search(c)]
+        if like:
+            notes.append(f"{', '.join(repr(printable(c, 40)) for c in like)}: the ambient temperature is read from "
+                         f"{AMBIENT_COLUMN} (degC) only; rename the column to use it")
+    return notes
 
 
 def haversine_m(latitude_deg: np.ndarray, longitude_deg: np.ndarray) -> np.ndarray:
@@ -701,6 +726,7 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
     except InvalidInputError as exc:
         raise InvalidInputError(f"{label}: {exc}") from None
     source = _repaired_source(source, filled)
+    source = _repaired_source(source, _unread_columns(columns, grade_cols), _UNREAD_NOTE)
     logged = bool(positions) or AMBIENT_COLUMN in columns or (bool(grade_cols) and grade_cols[0] == "elevation_m")
     if check_gaps or logged:  # a logged trip (not a piecewise-linear cycle, which may have any spacing)
         _check_time_gaps(time, speed, label, idx, max_gap_s, where)
@@ -747,7 +773,9 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
                    grade_smoothing_m: float = DEFAULT_GRADE_SMOOTHING_M) -> DriveCycle:
     """Read a speed trace from a CSV file.
 
-    Columns (names are matched ignoring case and surrounding spaces; other columns are ignored):
+    Columns (names are matched ignoring case and surrounding spaces; other columns are ignored, and one
+    that looks like a grade, an altitude or the air temperature under another name is named in the
+    source's note, :func:`repair_note`):
 
     - ``time_s``: sample times (s), strictly increasing, any spacing;
     - speed, one or more of ``speed_m_per_s``, ``speed_mps`` (m/s) or ``speed_kmh`` (km/h). The
