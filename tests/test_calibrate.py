@@ -939,3 +939,22 @@ def test_calibrate_command_line_prior(true_vehicle, csv_runs, tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["priors"] == {}
     assert main([*args, "--no-prior", "--prior", "c=0.05"]) == 2
     assert "--no-prior and --prior contradict" in capsys.readouterr().err
+
+
+def test_the_cold_road_is_fitted_only_on_runs_that_come_cold_enough(thermal_truth, thermal_runs):
+    """The cold road acts below its reference (20 degC): by default it is fitted only when a run's mean
+    ambient is THERMAL_SPAN_K below that, else held at the base's value, and the notes say so."""
+    from tractive.studies.calibrate import THERMAL_SPAN_K
+
+    base = thermal_truth.replace(**{"road_load.a_n": 70.0})
+    warm = [r for r in thermal_runs if r.name.endswith("hot")]  # 30 and 33 degC: a span, none cold
+    mild = DriveCycle("udds_mild", *_cycle_arrays("udds"), ambient_temperature_c=20.0 - THERMAL_SPAN_K + 0.5)
+    runs = warm + [synthetic_thermal_run(thermal_truth, mild, np.random.default_rng(3))]
+    cal = calibrate(runs, base)
+    key = "warm_up.cold_road_coefficient_per_k"
+    assert key not in cal.report["parameters"]
+    assert cal.vehicle.warm_up.cold_road_coefficient_per_k == base.warm_up.cold_road_coefficient_per_k
+    assert any(n.startswith(f"held at the base's value: {key} (it acts below 20 degC; the coldest run's mean ambient, "
+                            "15.5 degC") for n in cal.report["notes"])
+    # a run 5 K or more below the reference: fitted
+    assert key in calibrate(thermal_runs, base).report["parameters"]

@@ -80,6 +80,7 @@ from tractive._checks import check_memory, check_scalar, suggest
 from tractive._checks import printable
 from tractive.cycles.csv import MeasuredRun
 from tractive.errors import InfeasibleDemandError, InvalidInputError
+from tractive.units import ZERO_CELSIUS_K
 from tractive.vehicle.params import Vehicle, vehicle_from_dict, with_thermal_defaults
 
 __all__ = [
@@ -856,7 +857,9 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
     if parameters is None:
         # the thermal defaults, less what the HVAC-first fit has fitted (held now, as documented)
         first = () if hvac_report is None else tuple(hvac_report["parameters"])
-        auto_thermal = tuple(k for k in _default_thermal_parameters(base_rl, runs) if k not in first)
+        auto_keys, auto_notes = _default_thermal_parameters(base_rl, runs)
+        auto_thermal = tuple(k for k in auto_keys if k not in first)
+        notes += auto_notes
         keys = keys + tuple(k for k in auto_thermal if k not in keys)
 
     prior_keys, prior_sigmas = _resolve_priors(priors, keys)
@@ -1204,11 +1207,29 @@ def _ambient_span_k(runs: list[MeasuredRun]) -> float:
     return max(means) - min(means) if len(means) >= 2 else 0.0
 
 
-def _default_thermal_parameters(base: Vehicle, runs: list[MeasuredRun]) -> tuple[str, ...]:
-    """:data:`DEFAULT_THERMAL_PARAMETERS` whose table the base has, when the runs span ambient temperatures."""
+def _default_thermal_parameters(base: Vehicle, runs: list[MeasuredRun]) -> tuple[tuple[str, ...], list[str]]:
+    """:data:`DEFAULT_THERMAL_PARAMETERS` whose table the base has, when the runs span ambient
+    temperatures, and notes on those held.
+
+    The cold road's coefficient acts only below its reference temperature: it is fitted by default
+    only when a run's mean ambient is at least :data:`THERMAL_SPAN_K` below that reference. Runs
+    that come no colder barely exercise it, and a fit then sets it from a few kelvin, which a
+    prediction for winter multiplies (calibrated on the BMW i3's four summer trips, 1-3 K below the
+    reference: 0.047 +- 0.087 1/K, and the winter trips predicted 6.8 % high on average; held, 5.6 %).
+    """
     if _ambient_span_k(runs) < THERMAL_SPAN_K:
-        return ()
-    return tuple(k for k in DEFAULT_THERMAL_PARAMETERS if getattr(base, k.partition(".")[0]) is not None)
+        return (), []
+    keys = [k for k in DEFAULT_THERMAL_PARAMETERS if getattr(base, k.partition(".")[0]) is not None]
+    notes = []
+    cold_road = "warm_up.cold_road_coefficient_per_k"
+    if cold_road in keys:
+        coldest_c = min(float(np.mean(r.ambient_temperature_c)) for r in runs if r.ambient_temperature_c is not None)
+        reference_c = base.warm_up.reference_temperature_k - ZERO_CELSIUS_K
+        if coldest_c > reference_c - THERMAL_SPAN_K:
+            keys.remove(cold_road)
+            notes.append(f"held at the base's value: {cold_road} (it acts below {reference_c:g} degC; the coldest run's "
+                         f"mean ambient, {coldest_c:.3g} degC, is not {THERMAL_SPAN_K:g} K below that)")
+    return tuple(keys), notes
 
 
 class _HVACProblem(_Problem):
