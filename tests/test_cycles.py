@@ -730,3 +730,25 @@ def test_load_cycle_takes_a_csv_file_as_load_vehicle_takes_a_toml_file(tmp_path)
     with pytest.raises(InvalidInputError, match="repair"):
         load_cycle(logged)
     assert "repaired" in load_cycle(logged, repair=True).source
+
+
+@pytest.mark.parametrize(("kwargs", "fragment"), [
+    ({"time_s": pd.date_range("2024-01-01", periods=3, freq="s"), "speed_m_per_s": [0, 1, 0]},
+     "time_s must be numeric [s], got dates and times"),
+    ({"time_s": pd.to_timedelta([0, 1, 2], unit="s"), "speed_m_per_s": [0, 1, 0]}, "got durations"),
+    ({"time_s": [0, 1, 2], "speed_m_per_s": ["0", "1", "0"]}, "speed_m_per_s must be numeric [m/s], got text"),
+    ({"time_s": [0, 1, 2], "speed_m_per_s": [False, True, False]}, "got true/false values"),
+    ({"time_s": [0, 1, 2], "speed_m_per_s": np.array([0, 1j, 0])}, "got complex numbers"),
+    ({"time_s": [], "speed_m_per_s": []}, "needs at least 2 samples, got 0"),
+])
+def test_drive_cycle_refuses_what_numpy_would_convert_silently(kwargs, fragment):
+    # before: a datetime column became nanoseconds (a 2 s trace of 2e6 s), a complex speed lost its
+    # imaginary part, text and booleans became numbers
+    with pytest.raises(InvalidInputError) as err:
+        DriveCycle("bad", **kwargs)
+    assert fragment in str(err.value)
+
+
+def test_a_keyword_typo_names_the_field():
+    with pytest.raises(TypeError, match=r"unexpected keyword argument 'grade' \(did you mean 'grade_rad'\?\)"):
+        DriveCycle("x", [0, 1], [0, 1], grade=0.01)

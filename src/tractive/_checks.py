@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import difflib
+import inspect
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -30,6 +31,9 @@ __all__ = [
     "describe_range",
     "check_scalar",
     "as_finite_array",
+    "check_numbers",
+    "check_flag",
+    "keyword_hints",
     "suggest",
     "key_numbers",
     "describe_value",
@@ -240,15 +244,101 @@ def check_scalar(name: str, value: Any, unit: str = "", *, gt=None, ge=None, lt=
     return v
 
 
+_NOT_NUMBERS = {"U": ("text", ""), "S": ("text", ""), "b": ("true/false values", ""),
+                "c": ("complex numbers", ""),
+                "M": ("dates and times", "; give the seconds since the start (for a pandas column: "
+                                         "(t - t.iloc[0]).dt.total_seconds())"),
+                "m": ("durations", "; give them in seconds (for a pandas column: .dt.total_seconds())")}
+
+
+def _not_numbers(values: Any) -> tuple[str, str] | None:
+    """What makes ``values`` other than plain numbers (text, booleans, complex numbers, dates or
+    durations, which numpy would turn into floats without a word) and a hint, or None."""
+    if isinstance(values, (list, tuple)):  # numpy makes [1.0, True] a float array: look at the items
+        for row in values:
+            for x in (row if isinstance(row, (list, tuple)) else (row,)):
+                if isinstance(x, (str, bytes)):
+                    return _NOT_NUMBERS["U"]
+                if isinstance(x, (bool, np.bool_)):
+                    return _NOT_NUMBERS["b"]
+    try:
+        raw = np.asarray(values)
+    except (TypeError, ValueError, OverflowError):  # ragged: the float conversion says so
+        return None
+    if raw.dtype.kind == "O":  # a list that mixes types, or pandas' text: look at the elements
+        for x in raw.flat:
+            if isinstance(x, (str, bytes)):
+                return _NOT_NUMBERS["U"]
+            if isinstance(x, (bool, np.bool_)):
+                return _NOT_NUMBERS["b"]
+            if isinstance(x, complex):
+                return _NOT_NUMBERS["c"]
+        return None
+    return _NOT_NUMBERS.get(raw.dtype.kind)
+
+
+def check_numbers(name: str, values: Any, unit: str = "") -> None:
+    """Refuse array-like ``values`` that are not numbers: text (``"12"``), booleans, complex
+    numbers, dates or durations (numpy would convert each to a float silently).
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``name``, what was given and what is allowed.
+    """
+    found = _not_numbers(values)
+    if found is not None:
+        what, hint = found
+        raise InvalidInputError(f"{name} must be numeric [{unit or '-'}], got {what} ({describe_value(values, 50)})"
+                                f"{hint}")
+
+
+def check_flag(name: str, value: Any) -> bool:
+    """Return ``value`` as a bool after checking that it is ``True`` or ``False`` (not a string such
+    as ``"no"``, which Python would take as true)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidInputError(f"{name} must be True or False, got {describe_value(value)}")
+    return bool(value)
+
+
+def keyword_hints(func):
+    """Decorate a public function so that an unknown keyword argument names the nearest known one.
+
+    The call is made as it is; only when it fails to bind (a :class:`TypeError` before the body
+    runs) is the error replaced by a ``TypeError`` that names the keyword, suggests the closest
+    parameter and lists them all.
+    """
+    params = inspect.signature(func).parameters.values()
+    names = [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name != "self"]
+    if any(p.kind == p.VAR_KEYWORD for p in params):
+        return func
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except TypeError:
+            unknown = [k for k in kwargs if k not in names]
+            if not unknown:
+                raise
+            key = unknown[0]
+            raise TypeError(f"{func.__qualname__.replace('.__init__', '')}() got an unexpected keyword argument "
+                            f"{printable(key)!r}{suggest(key, names)}; allowed: {', '.join(names)}") from None
+
+    return wrapper
+
+
 def as_finite_array(name: str, values: Any, unit: str = "", *, ndim: int = 1, min_size: int = 1) -> np.ndarray:
     """Return ``values`` as a float array after checking shape and finiteness.
 
     Raises
     ------
     InvalidInputError
-        If the values are not numeric, have the wrong number of dimensions, are too few, or
-        contain NaN or infinity (the message gives the first offending index).
+        If the values are not numbers (text, booleans, complex numbers, dates: see
+        :func:`check_numbers`), have the wrong number of dimensions, are too few, or contain NaN
+        or infinity (the message gives the first offending index).
     """
+    check_numbers(name, values, unit)
     try:
         arr = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
@@ -288,8 +378,11 @@ def key_numbers(items, option: str, example: str) -> dict[str, float]:
 
 
 def suggest(word: str, choices) -> str:
-    """Return ``" (did you mean 'x'?)"`` for the closest of ``choices``, or ``""``."""
-    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    """Return ``" (did you mean 'x'?)"`` for the closest of ``choices``, or ``""`` (also for a ``word``
+    that is not text, such as a number given as a key)."""
+    if not isinstance(word, str):
+        return ""
+    close = difflib.get_close_matches(word, [c for c in choices if isinstance(c, str)], n=1, cutoff=0.6)
     return f" (did you mean '{printable(close[0])}'?)" if close else ""
 
 

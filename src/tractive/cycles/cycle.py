@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from tractive._checks import as_finite_array, check_memory, check_scalar
+from tractive._checks import as_finite_array, check_memory, check_numbers, check_scalar, keyword_hints
 from tractive.errors import InvalidInputError
 from tractive.units import M_PER_S_PER_KMH
 
@@ -100,6 +100,7 @@ def read_only_array(arr: np.ndarray) -> np.ndarray:
 
 def checked_vector(label: str, values: Any, unit: str, n: int, time: np.ndarray) -> np.ndarray:
     """``values`` as a float vector of length ``n``; a non-finite entry is reported by its time."""
+    check_numbers(label, values, unit)
     try:
         raw = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
@@ -165,7 +166,7 @@ class DriveCycle:
             raise InvalidInputError(f"DriveCycle.source must be a string, got {self.source!r}")
         who = f"DriveCycle '{self.name}'"
 
-        time = as_finite_array(f"{who} time_s", self.time_s, "s", min_size=1)
+        time = as_finite_array(f"{who} time_s", self.time_s, "s", min_size=0)
         if time.size < 2:
             raise InvalidInputError(f"{who} needs at least 2 samples, got {time.size}")
         with np.errstate(over="ignore", invalid="ignore"):
@@ -398,6 +399,10 @@ class DriveCycle:
         if self.ambient_temperature_c is not None:
             columns[AMBIENT_COLUMN] = np.array(self.ambient_temperature_c)
         return pd.DataFrame(columns)
+
+
+# a keyword typo (grade=, speed=) names the nearest field
+DriveCycle.__init__ = keyword_hints(DriveCycle.__init__)
 
 
 def _same_optional(a: np.ndarray | None, b: np.ndarray | None) -> bool:
