@@ -171,6 +171,15 @@ def test_an_altitude_beyond_a_float_is_refused(tmp_path):
         read_cycle_csv(tmp_path / "huge.csv")
 
 
+def test_a_speed_that_puts_the_profile_beyond_float_spacing_gives_no_warning(tmp_path):
+    # found by the mutation campaign: at 1e30 m/s the reflected profile's knots coincide, and the
+    # smoothing divided by zero (a RuntimeWarning on the user's terminal); the pane has no length
+    path = tmp_path / "fast.csv"
+    path.write_text("time_s,speed_m_per_s,elevation_m\n0,0,100\n1,1,100.5\n2,2,101\n3,1e30,102\n4,1,102.5\n5,0,103\n")
+    cycle = read_cycle_csv(path)  # filterwarnings = error: a warning fails the test
+    assert np.isfinite(cycle.grade_rad).all()
+
+
 def test_grade_is_bounded_and_the_clipping_reported(tmp_path):
     # 8 m up over 20 m (40 %), a road nowhere; each step is below the jump threshold
     text = "time_s,speed_m_per_s,elevation_m\n0,10,0\n1,10,4\n2,10,8\n3,10,8\n4,10,8\n"

@@ -399,7 +399,8 @@ def _profile_mean(s: np.ndarray, z: np.ndarray, length_m: float) -> np.ndarray:
     ks = np.concatenate([2 * knots[0] - knots[:0:-1], knots, 2 * knots[-1] - knots[-2::-1]])
     kz = np.concatenate([2 * zk[0] - zk[:0:-1], zk, 2 * zk[-1] - zk[-2::-1]])
     ds = np.diff(ks)
-    slope = np.diff(kz) / ds
+    with np.errstate(divide="ignore", invalid="ignore"):  # knots so far out that their reflections coincide
+        slope = np.where(ds > 0.0, np.diff(kz) / ds, 0.0)  # (a pane of no length: its slope is never used)
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (kz[:-1] + kz[1:]) * ds)])
 
     def integral(x: np.ndarray) -> np.ndarray:
