@@ -752,3 +752,23 @@ def test_drive_cycle_refuses_what_numpy_would_convert_silently(kwargs, fragment)
 def test_a_keyword_typo_names_the_field():
     with pytest.raises(TypeError, match=r"unexpected keyword argument 'grade' \(did you mean 'grade_rad'\?\)"):
         DriveCycle("x", [0, 1], [0, 1], grade=0.01)
+
+
+@pytest.mark.parametrize(("call", "message"), [
+    (lambda: read_cycle_csv(3), "cycle file must be a file path (a str or pathlib.Path), got int"),
+    (lambda: read_cycle_csv(None), "got NoneType"),
+    (lambda: read_cycle_csv(pd.DataFrame({"time_s": [0, 1], "speed_m_per_s": [0, 1]})), "DriveCycle(name, time_s="),
+    (lambda: read_cycle_csv(Path(__file__).resolve().parents[1] / "examples" / "measured" / "udds.csv", repair="no"),
+     "repair must be True or False"),
+    (lambda: load_cycle("udds", repair="yes"), "repair must be True or False"),
+    (lambda: write_cycle_csv(load_cycle("udds"), 3), "cycle file must be a file path"),
+])
+def test_cycle_files_refuse_what_is_no_path_or_no_flag(call, message):
+    with pytest.raises(InvalidInputError) as err:
+        call()
+    assert message in str(err.value)
+
+
+def test_a_keyword_typo_of_load_cycle_names_the_parameter():
+    with pytest.raises(TypeError, match=r"'repiar' \(did you mean 'repair'\?\)"):
+        load_cycle("udds", repiar=True)

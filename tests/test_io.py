@@ -171,3 +171,31 @@ def test_check_report_file(tmp_path, monkeypatch):
     monkeypatch.setattr(os, "access", lambda path, mode: False)
     with pytest.raises(InvalidInputError, match="is not writable"):
         check_report_file(tmp_path / "new.html", overwrite=False)
+
+
+@pytest.mark.parametrize("bad", [3, None, ["a.txt"], b"a.txt"])
+def test_a_path_that_is_no_path_is_one_line(tmp_path, bad):
+    from tractive._files import output_set
+
+    with pytest.raises(InvalidInputError, match="must be a file path .*, got "):
+        atomic_write(bad, lambda fh: fh.write("x"))
+    with pytest.raises(InvalidInputError, match="output folder must be a file path"):
+        prepare_output_dir(bad, [])
+    with pytest.raises(InvalidInputError, match="output folder must be a file path"):
+        output_set(bad, ["a.txt"])
+
+
+@pytest.mark.parametrize("flag", ["no", "False", 0, None])
+def test_overwrite_must_be_a_bool_never_a_truthy_string(tmp_path, flag):
+    # overwrite="no" replaced the user's file: a non-empty string is true to Python
+    from tractive._files import output_set
+
+    target = tmp_path / "mine.txt"
+    target.write_text("mine")
+    with pytest.raises(InvalidInputError, match="overwrite must be True or False"):
+        atomic_write(target, lambda fh: fh.write("theirs"), overwrite=flag)
+    with pytest.raises(InvalidInputError, match="overwrite must be True or False"):
+        prepare_output_dir(tmp_path, ["mine.txt"], overwrite=flag)
+    with pytest.raises(InvalidInputError, match="overwrite must be True or False"):
+        output_set(tmp_path, ["mine.txt"], overwrite=flag)
+    assert target.read_text() == "mine"

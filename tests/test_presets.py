@@ -694,3 +694,18 @@ def test_lfp_pack_has_the_lfp_curve():
     assert "source:lfp_ocv" in origin[("tesla_model_3_rwd_2022", "battery.ocv_v")]
     lfp_presets = {p for (p, k), o in origin.items() if k == "battery.ocv_v" and "lfp_ocv" in o}
     assert lfp_presets == {"tesla_model_3_rwd_2022"}
+
+
+def test_vehicle_files_refuse_what_is_no_path_and_a_truthy_overwrite(tmp_path):
+    bolt = load_vehicle("chevrolet_bolt_2017")
+    with pytest.raises(InvalidInputError, match="vehicle file must be a file path .*got int"):
+        read_vehicle_toml(3)
+    with pytest.raises(InvalidInputError, match="must be a file path .*got NoneType"):
+        bolt.write_toml(None)
+    mine = tmp_path / "mine.toml"
+    mine.write_text("mine")
+    with pytest.raises(InvalidInputError, match="overwrite must be True or False, got 'no'"):
+        bolt.write_toml(mine, overwrite="no")  # replaced the file before
+    assert mine.read_text() == "mine"
+    with pytest.raises(TypeError, match=r"'overwite' \(did you mean 'overwrite'\?\)"):
+        bolt.write_toml(mine, overwite=True)

@@ -652,3 +652,27 @@ def test_sweep_design_out_refuses_an_existing_file_without_force(tmp_path, capsy
     assert len(design) == read_sweep_spec(spec).n_variants
     assert main(["sweep-design", str(spec), "--out", str(spec), "--force"]) == 2  # the spec is not an output
     assert "is one of the run's inputs" in capsys.readouterr().err and spec.read_text() == GRID
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"overwrite": "no"}, "overwrite must be True or False, got 'no'"),
+    ({"resume": "no"}, "resume must be True or False"),
+    ({"progress": None}, "progress must be True or False"),
+])
+def test_flags_are_booleans_not_truthy_strings(tmp_path, kwargs, message):
+    # overwrite="no" replaced another sweep's folder, resume="no" resumed: a string is true to Python
+    spec = spec_of(tmp_path, GRID)
+    with pytest.raises(InvalidInputError, match=message):
+        run_sweep(spec, tmp_path / "out", workers=1, **kwargs)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_folder_or_spec_that_is_no_path_is_one_line(tmp_path):
+    with pytest.raises(InvalidInputError, match="sweep folder must be a file path .*NoneType"):
+        run_sweep(spec_of(tmp_path, GRID), None, workers=1)
+    with pytest.raises(InvalidInputError, match="sweep spec must be a file path .*int"):
+        read_sweep_spec(3)
+    with pytest.raises(InvalidInputError, match="sweep folder must be a file path"):
+        read_sweep_table(3)
+    with pytest.raises(TypeError, match=r"'worker' \(did you mean 'workers'\?\)"):
+        run_sweep(spec_of(tmp_path, GRID), tmp_path / "o", worker=1)

@@ -62,7 +62,7 @@ try:  # POSIX; elsewhere folders are not locked
 except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
-__all__ = ["describe_path", "prepare_output_dir", "atomic_write", "write_json", "jsonable", "output_set", "folder_lock",
+__all__ = ["as_path", "check_flag", "describe_path", "prepare_output_dir", "atomic_write", "write_json", "jsonable", "output_set", "folder_lock",
            "check_replaceable", "check_not_inputs", "check_report_file", "check_finite_table", "os_error",
            "special_file_kind"]
 
@@ -79,6 +79,36 @@ def describe_path(path: Any, limit: int = 120) -> str:
         return "<path>"
     s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
     return s if len(s) <= limit else f"{s[: limit // 2 - 2]}...{s[-(limit // 2 - 2):]}"
+
+
+def as_path(value: Any, what: str = "path") -> Path:
+    """``value`` as a :class:`~pathlib.Path`: a ``str`` or an ``os.PathLike``; anything else (a number,
+    ``None``, a table) is refused naming ``what``, instead of a ``TypeError`` from inside pathlib."""
+    if isinstance(value, (str, os.PathLike)):
+        try:
+            return Path(value)
+        except TypeError:  # an os.PathLike whose __fspath__ gives bytes
+            pass
+    raise InvalidInputError(f"{what} must be a file path (a str or pathlib.Path), got {type(value).__name__}: "
+                            f"{_short(value)}")
+
+
+def _short(value: Any) -> str:
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a message must never fail
+        text = f"<{type(value).__name__}>"
+    text = " ".join(text.split())
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def check_flag(name: str, value: Any) -> bool:
+    """``value`` as a bool after checking that it is ``True`` or ``False``: ``overwrite="no"`` must not
+    replace a user's file (a string is true to Python). The same check as
+    :func:`tractive._checks.check_flag`, which this layer cannot import."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidInputError(f"{name} must be True or False, got {_short(value)}")
+    return bool(value)
 
 
 def os_error(exc: OSError, action: str, path) -> InvalidInputError:
@@ -127,6 +157,7 @@ def check_replaceable(path, *, overwrite: bool, dir_fd: int | None = None, label
     ``path`` is relative to the folder descriptor ``dir_fd`` when given; ``label`` names it in
     messages. Links are not followed.
     """
+    check_flag("overwrite", overwrite)
     label = path if label is None else label
     st = _lstat(path, dir_fd)
     if st is None:
@@ -162,6 +193,7 @@ def check_report_file(path, *, overwrite: bool, inputs=(), out_dirs=(), option: 
     ``overwrite``) or is anything but a regular file, one of the run's ``inputs``, or a file of a
     result folder among ``out_dirs`` named as a result file (:data:`RESULT_SUFFIXES`), which the
     report would replace."""
+    path = as_path(path, option)
     check_replaceable(path, overwrite=overwrite)
     check_not_inputs([path], inputs, option=option)
     p = Path(os.fspath(path))
@@ -198,7 +230,8 @@ def prepare_output_dir(out_dir, names, *, overwrite: bool = False, link_ok: bool
         ``link_ok``), if one of ``names`` is there as anything but a regular file, or if one is
         there and ``overwrite`` is false.
     """
-    out = Path(out_dir)
+    out = as_path(out_dir, "output folder")
+    check_flag("overwrite", overwrite)
     if not link_ok and out.is_symlink():
         raise InvalidInputError(f"{describe_path(out)} is a symbolic link, not a folder; tractive writes nothing "
                                 "through it: remove it or choose another folder")
@@ -250,7 +283,7 @@ def atomic_write(path, write, *, overwrite: bool = False, mode: str = "w") -> Pa
         the file cannot be written (a full disk, a name too long, no permission): then nothing
         is left behind.
     """
-    path = Path(path)
+    path = as_path(path)
     check_replaceable(path, overwrite=overwrite)
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:40]}.", suffix=".part")
@@ -318,7 +351,8 @@ class output_set:  # noqa: N801 - used as a function: ``with output_set(out, nam
     """
 
     def __init__(self, out_dir, names, *, overwrite: bool = False, inputs=()):
-        self.out, self.names, self.overwrite, self.inputs = Path(out_dir), list(names), overwrite, list(inputs)
+        self.out, self.names, self.inputs = as_path(out_dir, "output folder"), list(names), list(inputs)
+        self.overwrite = check_flag("overwrite", overwrite)
         self.created = self.locked = False
         self.stage: Path | None = None
         self.lock = None

@@ -52,8 +52,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from tractive._checks import as_finite_array, check_scalar, printable, suggest
-from tractive._files import atomic_write, describe_path, os_error, special_file_kind
+from tractive._checks import as_finite_array, check_flag, check_scalar, keyword_hints, printable, suggest
+from tractive._files import as_path, atomic_write, describe_path, os_error, special_file_kind
 from tractive.cycles.cycle import (
     AMBIENT_COLUMN,
     AMBIENT_TEMPERATURE_RANGE_C,
@@ -737,6 +737,7 @@ def _check_smoothing(grade_smoothing_m: Any) -> float:
     return check_scalar("grade_smoothing_m", grade_smoothing_m, "m", ge=0.0, le=100_000.0)
 
 
+@keyword_hints
 def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, repair: bool = False,
                    max_gap_s: float = DEFAULT_MAX_GAP_S,
                    grade_smoothing_m: float = DEFAULT_GRADE_SMOOTHING_M) -> DriveCycle:
@@ -786,8 +787,12 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
         compute with (it overflows); an altitude beyond the range of a float; positions
         out of range or disagreeing with the speed; an ambient temperature out of range.
     """
-    p = Path(os.fspath(path))
+    if isinstance(path, pd.DataFrame):
+        raise InvalidInputError("read_cycle_csv reads a file; a table in memory is a cycle through "
+                                "DriveCycle(name, time_s=frame['time_s'], speed_m_per_s=frame['speed_m_per_s'])")
+    p = as_path(path, "cycle file")
     label = f"cycle file '{p}'"
+    repair = check_flag("repair", repair)
     _check_input_file(p, label)
     smoothing = _check_smoothing(grade_smoothing_m)
     if name is None:
@@ -801,6 +806,7 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
                              grade_smoothing_m=smoothing, repair=True, check_gaps=True, max_gap_s=max_gap_s)
 
 
+@keyword_hints
 def write_cycle_csv(cycle: DriveCycle, path: str | os.PathLike[str], overwrite: bool = False) -> Path:
     """Write ``cycle`` as CSV (time_s, speed_m_per_s, speed_kmh, grade_rad, and ambient_temperature_c
     when the cycle has one) and return the path.
@@ -812,7 +818,8 @@ def write_cycle_csv(cycle: DriveCycle, path: str | os.PathLike[str], overwrite: 
     """
     if not isinstance(cycle, DriveCycle):
         raise InvalidInputError(f"write_cycle_csv needs a DriveCycle, got {type(cycle).__name__}")
-    p = Path(os.fspath(path))
+    p = as_path(path, "cycle file")
+    check_flag("overwrite", overwrite)
     try:
         if p.is_dir():
             raise InvalidInputError(f"cannot write cycle file '{describe_path(p)}': it is a directory")
@@ -975,6 +982,7 @@ def check_current_sign(current_sign: Any) -> str:
     return current_sign
 
 
+@keyword_hints
 def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "discharge-positive",
                       name: str | None = None, *, repair: bool = False, max_gap_s: float = DEFAULT_MAX_GAP_S,
                       grade_smoothing_m: float = DEFAULT_GRADE_SMOOTHING_M) -> MeasuredRun:
@@ -1014,7 +1022,8 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
     """
     sign = check_current_sign(current_sign)
     smoothing = _check_smoothing(grade_smoothing_m)
-    p = Path(os.fspath(path))
+    repair = check_flag("repair", repair)
+    p = as_path(path, "measured file")
     label = f"measured file '{printable(str(p))}'"
     _check_input_file(p, label)
     frame = _read_table(p, label)
@@ -1107,6 +1116,7 @@ def _gpx_temperature(point) -> str:
     return ""
 
 
+@keyword_hints
 def read_gpx(path: str | os.PathLike[str], name: str | None = None, *, repair: bool = False,
              max_gap_s: float = DEFAULT_MAX_GAP_S, grade_smoothing_m: float = DEFAULT_GRADE_SMOOTHING_M) -> DriveCycle:
     """Read a recorded GPX track as a drive cycle (needs the ``gpx`` extra: ``pip install tractive[gpx]``).
@@ -1127,7 +1137,8 @@ def read_gpx(path: str | os.PathLike[str], name: str | None = None, *, repair: b
         route, not a recording); the times do not increase; elevations or temperatures are given
         for some points only (without ``repair``); and every error of :func:`read_cycle_csv`.
     """
-    p = Path(os.fspath(path))
+    p = as_path(path, "GPX file")
+    repair = check_flag("repair", repair)
     label = f"GPX file '{printable(str(p))}'"
     _check_input_file(p, label)
     smoothing = _check_smoothing(grade_smoothing_m)

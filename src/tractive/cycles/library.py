@@ -13,7 +13,7 @@ from typing import Any
 
 import pandas as pd
 
-from tractive._checks import suggest
+from tractive._checks import check_flag, keyword_hints, suggest
 from tractive._files import special_file_kind
 from tractive.cycles.csv import parse_cycle
 
@@ -128,6 +128,7 @@ def _load_phase(key: str, phase: str) -> DriveCycle:
     return dataclasses.replace(cycle, source=f"{cycle.source}; phase {phase}, {start:g}-{end:g} s")
 
 
+@keyword_hints
 def load_cycle(name, phase: str | None = None, *, repair: bool = False) -> DriveCycle:
     """Load a built-in drive cycle, one WLTC phase of it, or a cycle CSV file.
 
@@ -153,6 +154,7 @@ def load_cycle(name, phase: str | None = None, *, repair: bool = False) -> Drive
     InvalidInputError
         For an unknown cycle or phase (suggesting the closest name and listing the valid ones).
     """
+    check_flag("repair", repair)
     if _is_path(name):
         if phase is not None:
             raise InvalidInputError(f"phase {phase!r} applies to built-in WLTC cycles, not to the file {name}")

@@ -36,7 +36,8 @@ import numpy as np
 
 from tractive.errors import InvalidInputError
 from tractive.physics.roadload import coastdown_to_road_load, inertial_mass_kg, road_load_force_n
-from tractive._checks import Validated, check_table, describe_value, from_mapping, integer, printable, quantity, suggest, table
+from tractive._checks import (Validated, check_table, describe_value, from_mapping, integer, keyword_hints, printable,
+                              quantity, suggest, table)
 
 __all__ = [
     "Body",
@@ -1020,6 +1021,7 @@ class Vehicle:
         """The vehicle as TOML text (loads back to an equal vehicle)."""
         return dumps_toml(self.to_dict())
 
+    @keyword_hints
     def write_toml(self, path, *, overwrite: bool = False) -> Path:
         """Write the vehicle file atomically; refuses to replace a file unless ``overwrite``."""
         from tractive._files import atomic_write
@@ -1133,6 +1135,7 @@ def _check_cell_keys(table_: dict) -> dict:
     return dict(table_)
 
 
+@keyword_hints
 def read_vehicle_toml(path_or_text, *, is_text: bool = False) -> Vehicle:
     """Read a vehicle file (or TOML text with ``is_text=True``); errors name the file and key."""
     if is_text:
@@ -1140,9 +1143,10 @@ def read_vehicle_toml(path_or_text, *, is_text: bool = False) -> Vehicle:
         if not isinstance(text, str):
             raise InvalidInputError(f"vehicle text must be a string, got {type(text).__name__}")
     else:
-        path = Path(path_or_text)
+        from tractive._files import as_path, special_file_kind
+
+        path = as_path(path_or_text, "vehicle file")
         label = str(path)
-        from tractive._files import special_file_kind
 
         if (kind := special_file_kind(path)) is not None:  # a folder, a device, a pipe (whose reading would wait)
             raise InvalidInputError(f"vehicle file {path} is a {kind}, not a regular file")

@@ -24,7 +24,8 @@ import numpy as np
 import pandas as pd
 
 from tractive.errors import InvalidInputError
-from tractive._files import atomic_write, prepare_output_dir
+from tractive._checks import keyword_hints
+from tractive._files import as_path, atomic_write, check_flag, prepare_output_dir
 from tractive.output.figures.common import figures as figure_factory
 from tractive.output.figures.common import save_png
 from tractive.studies.sweep.run import read_manifest, read_sweep_table
@@ -240,6 +241,7 @@ def _monte_carlo(table: pd.DataFrame, params: list[str], out: Path, figures: boo
     return files, percentiles, sensitivity
 
 
+@keyword_hints
 def sweep_report(out_dir, *, figures: bool = True, overwrite: bool = False) -> dict:
     """Write the report of the sweep in ``out_dir`` into ``out_dir/_report/``; return a summary.
 
@@ -255,7 +257,9 @@ def sweep_report(out_dir, *, figures: bool = True, overwrite: bool = False) -> d
     InvalidInputError
         If ``out_dir`` is not a finished sweep, or the report files exist and ``overwrite`` is false.
     """
-    folder = Path(out_dir)
+    check_flag("figures", figures)
+    check_flag("overwrite", overwrite)
+    folder = as_path(out_dir, "sweep folder")
     table = read_sweep_table(folder)
     manifest = read_manifest(folder)
     spec, params = manifest["spec"], list(manifest["parameters"])
@@ -284,6 +288,7 @@ def sweep_report(out_dir, *, figures: bool = True, overwrite: bool = False) -> d
     return summary
 
 
+@keyword_hints
 def sweep_html_report(out_dir, path=None, *, overwrite: bool = False) -> Path:
     """Write the interactive HTML report of the sweep in ``out_dir`` (default file:
     ``out_dir/_report/report.html``); returns its path.
@@ -295,7 +300,8 @@ def sweep_html_report(out_dir, path=None, *, overwrite: bool = False) -> Path:
     """
     from tractive.output.report import sweep_page
 
-    folder = Path(out_dir)
+    check_flag("overwrite", overwrite)
+    folder = as_path(out_dir, "sweep folder")
     table = read_sweep_table(folder)
     manifest = read_manifest(folder)
     params = list(manifest["parameters"])

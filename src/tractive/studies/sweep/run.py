@@ -40,7 +40,7 @@ import pandas as pd
 from tractive.chain import pack
 from tractive.chain.kernel import set_kernel_threads
 from tractive.errors import InvalidInputError
-from tractive._checks import check_memory, describe_value, suggest
+from tractive._checks import check_memory, describe_value, keyword_hints, suggest
 from tractive._files import describe_path, special_file_kind
 from tractive._progress import Progress
 
@@ -426,6 +426,7 @@ def _load_cycles(refs, base_dir: Path, where: str):
     return tuple(refs), tuple(cycles)
 
 
+@keyword_hints
 def sweep_spec_from_dict(data: dict, *, base_dir=".", where: str = "") -> SweepSpec:
     """A :class:`SweepSpec` from a parsed TOML mapping; relative paths are taken from ``base_dir``."""
     from tractive.vehicle.presets import load_vehicle
@@ -517,6 +518,7 @@ def _validate(spec: SweepSpec, variations: dict, where: str, label: str) -> None
             raise _fail(where, f"{label}: {message}{hint}") from None
 
 
+@keyword_hints
 def read_sweep_spec(path) -> SweepSpec:
     """Read and check a sweep specification TOML file.
 
@@ -528,7 +530,9 @@ def read_sweep_spec(path) -> SweepSpec:
         list, a bad range, an unknown distribution or method, a non-positive sample count, or a
         value outside the parameter's range.
     """
-    p = Path(os.fspath(path))
+    from tractive._files import as_path
+
+    p = as_path(path, "sweep spec")
     where = f"sweep spec '{p}': "
     if (kind := special_file_kind(p)) is not None:  # a device, or a pipe whose reading would wait
         raise InvalidInputError(f"{where}is a {kind}, not a regular file")
@@ -933,6 +937,7 @@ def _dask_client(scheduler, security=None):
                             f"got {describe_value(scheduler)}")
 
 
+@keyword_hints
 def run_sweep(spec: SweepSpec, out_dir, *, scheduler=None, progress: bool = True, resume: bool = True,
               overwrite: bool = False, workers: int = 2, security=None) -> pd.DataFrame:
     """Run a sweep in chunks, one Parquet file per chunk, and return the whole table.
@@ -989,9 +994,12 @@ def run_sweep(spec: SweepSpec, out_dir, *, scheduler=None, progress: bool = True
         check_scheduler_address(scheduler)
     check_sweep_memory(spec.n_variants, len(spec.parameters), len(spec.cycles), spec.chunk_size,
                        workers if scheduler is None else 1)
-    out = Path(out_dir)
+    from tractive._files import as_path, check_flag, folder_lock
+
+    resume, overwrite, progress = (check_flag(k, v) for k, v in (("resume", resume), ("overwrite", overwrite),
+                                                                  ("progress", progress)))
+    out = as_path(out_dir, "sweep folder")
     _make_folder(out)
-    from tractive._files import folder_lock
 
     with folder_lock(out, "sweep"):
         design = spec.design()
@@ -1062,7 +1070,9 @@ def _run_chunks(spec: SweepSpec, design: pd.DataFrame, out: Path, tag: str, sche
 
 def read_manifest(out_dir) -> dict:
     """The manifest of a sweep folder (``_sweep.json``, or ``sweep.json`` of an older folder)."""
-    out = Path(out_dir)
+    from tractive._files import as_path
+
+    out = as_path(out_dir, "sweep folder")
     for name in (MANIFEST, LEGACY_MANIFEST):
         try:
             manifest = json.loads((out / name).read_text(encoding="utf-8"))
@@ -1085,9 +1095,9 @@ def read_sweep_table(out_dir) -> pd.DataFrame:
         If the folder holds no manifest, if a sweep is running in it, or if a chunk is missing,
         incomplete or from another sweep (its hash tag is not the manifest's).
     """
-    from tractive._files import folder_lock
+    from tractive._files import as_path, folder_lock
 
-    out = Path(out_dir)
+    out = as_path(out_dir, "sweep folder")
     read_manifest(out)  # a folder that is no sweep's is refused before it is locked
     with folder_lock(out, "sweep"):  # refused while a sweep writes into the folder
         return _read_table(out)
