@@ -92,3 +92,37 @@ def test_loss_model_coefficients_vary_in_a_batch():
     assert table.iloc[1]["motor_loss_j"] > table.iloc[0]["motor_loss_j"]
     with pytest.raises(InvalidInputError, match="only for a base vehicle whose motor.type is 'loss_model'"):
         simulate_batch(BOLT, load_cycle("udds"), {"motor.copper_loss_w_per_n2_m2": [0.1]})
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"variations": {"body.mass_kg": ["1500", "1600"]}}, "variation body.mass_kg must be numeric [kg], got text"),
+    ({"variations": {"body.mass_kg": [True]}}, "got true/false values"),  # was a car of 1 kg
+    ({"variations": {3: [1500]}}, "3 cannot be varied in a batch"),  # was a TypeError from difflib
+    ({"series_for": [0.5]}, "series_for must be variant numbers (whole numbers)"),  # was variant 0
+    ({"series_for": "0"}, "series_for must be variant numbers"),
+    ({"progress": "no"}, "progress must be True or False"),
+])
+def test_bad_batch_arguments_are_one_line(kwargs, message):
+    with pytest.raises(InvalidInputError) as err:
+        simulate_batch(BOLT, load_cycle("udds").segment(0, 60), **kwargs)
+    assert message in str(err.value)
+
+
+@pytest.mark.parametrize(("vehicles", "cycles", "message"), [
+    (BOLT, None, "cycles must be a DriveCycle or a list of them, got None"),
+    (BOLT, "udds", "(load a built-in cycle or a CSV file with tractive.load_cycle)"),
+    (None, load_cycle("udds"), "vehicles must be a Vehicle or a non-empty list of Vehicles, got None"),
+])
+def test_vehicles_and_cycles_that_are_neither_are_named(vehicles, cycles, message):
+    with pytest.raises(InvalidInputError) as err:  # None was a TypeError from inside list()
+        simulate_batch(vehicles, cycles)
+    assert message in str(err.value)
+
+
+def test_numpy_whole_numbers_and_one_variant_number_are_taken():
+    cycle = load_cycle("udds").segment(0, 60)
+    one = simulate_batch(BOLT, cycle, {"body.mass_kg": [1500.0, 1600.0]}, chunk_size=np.int64(1), series_for=1)
+    assert list(one.results) == [(1, cycle.name)] and len(one.table) == 2
+    assert one.results[(1, cycle.name)].summary["battery_terminal_energy_j"] == one.table["battery_terminal_energy_j"][1]
+    with pytest.raises(TypeError, match=r"'variation' \(did you mean 'variations'\?\)"):
+        simulate_batch(BOLT, cycle, variation={"body.mass_kg": [1500.0]})

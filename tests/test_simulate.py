@@ -264,3 +264,35 @@ def test_blended_braking_limits_the_motor_to_its_deceleration(decel, limit):
     assert s["wheel_energy_negative_j"] == pytest.approx(-wheel_braking, rel=1e-6)
     assert s["motor_regen_shaft_energy_j"] == pytest.approx(motor_at_wheel * 0.97, rel=1e-6)
     assert s["friction_brake_energy_j"] == pytest.approx(wheel_braking - motor_at_wheel, rel=1e-6)
+
+
+def test_a_numpy_number_is_a_start_soc_and_text_is_not():
+    from tractive.vehicle.presets import load_vehicle
+
+    bolt, cycle = load_vehicle("chevrolet_bolt_2017"), load_cycle("udds").segment(0, 120)
+    reference = simulate(bolt, cycle, initial_soc=0.5)
+    for soc in (np.float32(0.5), np.int64(1) / 2, np.float64(0.5)):  # np.float32 and np.int64 were refused
+        assert simulate(bolt, cycle, initial_soc=soc).summary["soc_end"] == reference.summary["soc_end"]
+    assert simulate(bolt, cycle, initial_soc=np.int64(1)).summary["soc_start"] == 1.0
+    for bad, message in (("0.5", "initial_soc must be a number"), (np.nan, "initial_soc = nan is not finite"),
+                         (True, "initial_soc must be a number")):
+        with pytest.raises(InvalidInputError, match=message):
+            simulate(bolt, cycle, initial_soc=bad)
+    with pytest.raises(InvalidInputError, match="stop_at_soc must be a number .* got '0.5'"):  # was "out of range"
+        simulate(bolt, cycle, stop_at_soc="0.5")
+
+
+@pytest.mark.parametrize("name", [3, "", "  "])
+def test_a_run_name_is_text(name):
+    from tractive.vehicle.presets import load_vehicle
+
+    with pytest.raises(InvalidInputError, match="name must be a non-empty string"):
+        simulate(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"), name=name)
+
+
+def test_a_keyword_typo_names_the_parameter():
+    from tractive.vehicle.presets import load_vehicle
+
+    with pytest.raises(TypeError, match=r"simulate\(\) got an unexpected keyword argument 'onlimit' \(did you mean "
+                                        r"'on_limit'\?\); allowed: vehicle, cycle, on_limit, initial_soc"):
+        simulate(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"), onlimit="continue")

@@ -17,7 +17,7 @@ from tractive.chain import kernel as engine
 from tractive.chain import pack
 from tractive.cycles.cycle import DriveCycle
 from tractive.errors import InfeasibleDemandError, InvalidInputError
-from tractive._checks import check_memory
+from tractive._checks import check_flag, check_memory, describe_value, keyword_hints
 from tractive._progress import Progress
 from tractive.chain.simulate import BYTES_PER_SAMPLE, check_run_arguments, raise_for_kernel_problems, simulation_result
 from tractive.vehicle.params import Vehicle
@@ -75,6 +75,7 @@ def _chunk_table(summary: np.ndarray, cycle: DriveCycle, start: int) -> dict:
     return table
 
 
+@keyword_hints
 def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit: str = "continue",
                    chunk_size: int = 20_000, series_for=(), progress: bool = False) -> BatchResult:
     """Simulate many vehicle variants over one or more cycles.
@@ -106,13 +107,19 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
     BatchResult
         ``table``: one row per variant and cycle, with the varied parameters as columns.
     """
+    if not isinstance(cycles, (DriveCycle, list, tuple)):
+        raise InvalidInputError(f"cycles must be a DriveCycle or a list of them, got {describe_value(cycles, 60)}"
+                                + (" (load a built-in cycle or a CSV file with tractive.load_cycle)"
+                                   if isinstance(cycles, str) else ""))
     cycle_list = [cycles] if isinstance(cycles, DriveCycle) else list(cycles)
     if not cycle_list:
         raise InvalidInputError("no cycles given")
     for c in cycle_list:
         check_run_arguments(c, on_limit)
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
         raise InvalidInputError(f"chunk_size must be a whole number >= 1, got {chunk_size!r}")
+    chunk_size = int(chunk_size)
+    check_flag("progress", progress)
     if isinstance(vehicles, Vehicle):
         base, vehicle_list = vehicles, None
         if variations is not None and not isinstance(variations, dict):
@@ -124,6 +131,9 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
             raise InvalidInputError(f"variation {empty[0]!r} has no values: an empty batch; give at least one value")
         n = max((np.size(v) for v in variations.values()), default=1)
     else:
+        if not isinstance(vehicles, (list, tuple)):
+            raise InvalidInputError(f"vehicles must be a Vehicle or a non-empty list of Vehicles, got "
+                                    f"{describe_value(vehicles, 60)}")
         vehicle_list = list(vehicles)
         if variations:
             raise InvalidInputError("give either a list of vehicles or a base vehicle with variations, not both")
@@ -132,10 +142,16 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
         base, n = None, len(vehicle_list)
     check_memory(min(n, chunk_size), _BYTES_PER_VARIANT, f"a chunk of {min(n, chunk_size):,} variants",
                  "use a smaller chunk_size")
+    if isinstance(series_for, (int, np.integer)) and not isinstance(series_for, bool):
+        series_for = (series_for,)  # one variant
     try:
-        series_for = sorted(set(int(i) for i in series_for))
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"series_for must be variant numbers, got {series_for!r:.80}") from None
+        wanted = list(series_for)
+    except TypeError:
+        wanted = None
+    if wanted is None or any(isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)) for i in wanted):
+        # a float (0.5 was variant 0) or a string ("1") is no variant number
+        raise InvalidInputError(f"series_for must be variant numbers (whole numbers), got {series_for!r:.80}")
+    series_for = sorted(set(int(i) for i in wanted))
     for c in cycle_list:  # the kernel's per-step buffer, and the full results asked for
         check_memory(c.n_samples, 27 * 8 + len(series_for) * BYTES_PER_SAMPLE,
                      f"a batch over {c.name!r} ({c.n_samples:,} samples)", "resample the cycle to a longer time step")

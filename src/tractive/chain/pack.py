@@ -22,7 +22,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from tractive._checks import describe_range, suggest
+from tractive._checks import check_numbers, describe_range, describe_value, suggest
 from tractive.errors import InvalidInputError
 from tractive.physics.roadload import inertial_mass_kg
 from tractive.physics.thermal import SPECIFIC_HEAT_AIR_J_PER_KG_K
@@ -524,7 +524,7 @@ def _checked_fields(base: Vehicle, variations: dict, n: int) -> FieldArrays:
     out = {}
     for key, values in variations.items():
         if key not in VARIABLE_PARAMETERS:
-            raise InvalidInputError(f"{key!r} cannot be varied in a batch{suggest(key, VARIABLE_PARAMETERS)}; "
+            raise InvalidInputError(f"{describe_value(key)} cannot be varied in a batch{suggest(key, VARIABLE_PARAMETERS)}; "
                                     f"allowed: {variable_parameters_text()}")
         if key.startswith("road_load.") and base.road_load is None:
             raise InvalidInputError(f"{key} needs a base vehicle with a [road_load] table")
@@ -544,6 +544,7 @@ def _checked_fields(base: Vehicle, variations: dict, n: int) -> FieldArrays:
         if key in VARIABLE_CHOICES:
             out[key] = choice_codes(key, values, n)
             continue
+        check_numbers(f"variation {key}", values, _declaration(key)["unit"])
         try:
             arr = np.broadcast_to(np.asarray(values, dtype=float), (n,)).copy()
         except (TypeError, ValueError):

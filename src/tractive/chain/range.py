@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tractive._checks import check_memory
+from tractive._checks import check_memory, keyword_hints
 from tractive.cycles.cycle import DriveCycle
 from tractive.errors import InvalidInputError
 from tractive.chain.simulate import BYTES_PER_SAMPLE, check_run_arguments, check_vehicle, simulate
@@ -45,6 +45,7 @@ class RangeResult:
     simulation: object
 
 
+@keyword_hints
 def estimate_range(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error") -> RangeResult:
     """Range of ``vehicle`` driving ``cycle`` repeatedly from ``soc_max`` down to ``soc_min``.
 

@@ -46,7 +46,7 @@ import functools
 import numpy as np
 import pandas as pd
 
-from tractive._checks import check_memory, describe_value
+from tractive._checks import check_memory, check_scalar, describe_value, keyword_hints
 from tractive.chain import kernel as engine
 from tractive.chain import pack
 from tractive.cycles.cycle import DriveCycle
@@ -194,6 +194,7 @@ def raise_for_kernel_problems(row: np.ndarray, cycle: DriveCycle, on_limit: str,
         )
 
 
+@keyword_hints
 def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", initial_soc: float | None = None,
              stop_at_soc: float | None = None, name: str | None = None) -> SimulationResult:
     """Simulate ``vehicle`` over ``cycle`` with the backward chain.
@@ -227,18 +228,20 @@ def simulate(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error", in
     """
     check_vehicle(vehicle)
     check_run_arguments(cycle, on_limit)
+    if name is not None and (not isinstance(name, str) or not name.strip()):
+        raise InvalidInputError(f"name must be a non-empty string (or None for '<vehicle> on <cycle>'), got "
+                                f"{describe_value(name)}")
     b = vehicle.battery
-    soc0 = b.start_soc if initial_soc is None else initial_soc
-    if isinstance(soc0, bool) or not isinstance(soc0, (int, float)):
-        raise InvalidInputError(f"initial_soc must be a number (0 to 1), got {describe_value(soc0)}")
-    if not 0.0 <= soc0 <= 1.0:
-        raise InvalidInputError(f"initial_soc = {describe_value(soc0)} is out of range; allowed: 0 to 1")
+    # a numpy number is a number (np.float32, np.int64); a string, a bool or an array is not
+    soc0 = b.start_soc if initial_soc is None else check_scalar("initial_soc", initial_soc, ge=0.0, le=1.0)
     if soc0 < b.soc_min:
         raise InvalidInputError(f"initial_soc = {soc0:g} is below the battery's usable window (battery.soc_min = "
                                 f"{b.soc_min:g}); allowed: {b.soc_min:g} to 1")
     if stop_at_soc is not None:
-        if (isinstance(stop_at_soc, bool) or not isinstance(stop_at_soc, (int, float, np.floating))
-                or not b.soc_min <= stop_at_soc < soc0):
+        if isinstance(stop_at_soc, bool) or not isinstance(stop_at_soc, (int, float, np.integer, np.floating)):
+            raise InvalidInputError(f"stop_at_soc must be a number (from battery.soc_min = {b.soc_min:g} up to, not "
+                                    f"including, the start SOC {soc0:g}), got {describe_value(stop_at_soc)}")
+        if not b.soc_min <= stop_at_soc < soc0:
             raise InvalidInputError(f"stop_at_soc = {describe_value(stop_at_soc)} is out of range; allowed: from "
                                     f"battery.soc_min = {b.soc_min:g} up to, not including, the start SOC {soc0:g}")
     check_memory(cycle.n_samples, BYTES_PER_SAMPLE, f"a run over {cycle.name!r} ({cycle.n_samples:,} samples)",
