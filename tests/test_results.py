@@ -62,3 +62,33 @@ def test_a_vehicle_repr_no_longer_decides_the_sweep_hash():
     assert repr(bolt).split(",")[0] == repr(other).split(",")[0]
     assert _vehicle_text(bolt) != _vehicle_text(other)
     assert _vehicle_text(bolt).startswith("Vehicle(name='2017 Chevrolet Bolt', body=Body(mass_kg=")
+
+
+def test_a_column_ledger_entry_or_summary_key_it_lacks_names_the_nearest(run):
+    from tractive.output.results import UnknownKeyError
+
+    for lookup, message in ((lambda: run.column("speed_kmh"), "no column 'speed_kmh' (did you mean 'speed_m_per_s'?)"),
+                            (lambda: run.ledger["motor_losses_j"], "no ledger entry 'motor_losses_j' (did you mean "
+                                                                  "'motor_loss_j'?)"),
+                            (lambda: run.summary["consumption_wh_km"], "no summary key 'consumption_wh_km' (did you "
+                                                                       "mean 'consumption_wh_per_km'?)")):
+        with pytest.raises(UnknownKeyError) as err:  # a bare KeyError from pandas or the ledger before
+            lookup()
+        assert str(err.value).startswith(message) and "; there are: " in str(err.value)
+        assert isinstance(err.value, KeyError) and isinstance(err.value, tractive.InvalidInputError)
+    assert run.summary.get("nothing") is None and isinstance(run.summary, dict)
+    assert run.column("soc")[0] == run.summary["soc_start"]
+
+
+def test_every_result_kind_has_a_summary_that_names_a_missing_key():
+    from tractive.chain.performance import run_performance
+    from tractive.output.results import UnknownKeyError
+    from tractive.studies.charge import charge, parse_charger
+
+    bolt, udds = tractive.load_vehicle("chevrolet_bolt_2017"), tractive.load_cycle("udds")
+    for summary, typo in ((tractive.estimate_range(bolt, udds).summary, "range"),
+                          (run_performance(bolt).summary, "acceleration_0_100_s"),
+                          (charge(bolt, 0.2, 0.8, parse_charger("dc:50")).summary, "duration"),
+                          (tractive.run_paper().summary, "converter_gain")):
+        with pytest.raises(UnknownKeyError, match=f"no summary key '{typo}' \\(did you mean"):
+            summary[typo]

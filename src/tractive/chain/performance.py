@@ -52,6 +52,7 @@ import pandas as pd
 
 from tractive._checks import check_scalar
 from tractive.errors import InvalidInputError
+from tractive.output.results import Summary
 from tractive.physics.motor import electrical_power_w
 from tractive.physics.roadload import aerodynamic_drag_force_n, grade_force_n, rolling_resistance_force_n
 from tractive.units import M_PER_S_PER_KMH
@@ -441,7 +442,7 @@ def run_performance(vehicle: Vehicle, *, grade_speed_kmh: float = 100.0, soc: fl
         "performance_defaults": vehicle.performance is None,
     }
     if run is None:
-        return PerformanceResult(summary=summary, timeseries=pd.DataFrame())
+        return PerformanceResult(summary=Summary(summary), timeseries=pd.DataFrame())
     grip = run["limit"] == "traction"
     if grip.any():
         summary["traction_limited_until_kmh"] = float(run["speed_m_per_s"][np.flatnonzero(grip)[-1]]) / M_PER_S_PER_KMH
@@ -451,7 +452,7 @@ def run_performance(vehicle: Vehicle, *, grade_speed_kmh: float = 100.0, soc: fl
     if t["100"] is not None:
         summary["battery_energy_0_100_kmh_j"] = float(np.interp(100.0 * M_PER_S_PER_KMH, run["speed_m_per_s"],
                                                                 run["battery_energy_j"]))
-    return PerformanceResult(summary=summary, timeseries=_in_time(vehicle, run, s0))
+    return PerformanceResult(summary=Summary(summary), timeseries=_in_time(vehicle, run, s0))
 
 
 def _in_time(vehicle, run, soc) -> pd.DataFrame:

@@ -17,6 +17,7 @@ import numpy as np
 from tractive._checks import check_memory, keyword_hints
 from tractive.cycles.cycle import DriveCycle
 from tractive.errors import InvalidInputError
+from tractive.output.results import Summary
 from tractive.chain.simulate import BYTES_PER_SAMPLE, check_run_arguments, check_vehicle, simulate
 from tractive.vehicle.params import Vehicle
 
@@ -144,7 +145,7 @@ def estimate_range(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "erro
                                 f"{summary[bad[0]]}): the cycle takes no net energy from the terminals")
     keep = t <= end_time
     trace = pd.DataFrame({"time_s": t[keep], "distance_m": d[keep], "soc": soc[keep]})
-    return RangeResult(summary=summary, soc_trace=trace, simulation=sim)
+    return RangeResult(summary=Summary(summary), soc_trace=trace, simulation=sim)
 
 
 def _check_memory(cycle: DriveCycle, repeats: int) -> None:

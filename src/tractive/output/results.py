@@ -13,9 +13,32 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from tractive._checks import keyword_hints, printable, suggest
 from tractive.errors import InvalidInputError
 
-__all__ = ["LedgerEntry", "EnergyLedger", "Result", "DrivetrainResult", "SimulationResult", "MODES", "TIMESERIES_COLUMNS"]
+__all__ = ["UnknownKeyError", "Summary", "LedgerEntry", "EnergyLedger", "Result", "DrivetrainResult", "SimulationResult", "MODES", "TIMESERIES_COLUMNS"]
+
+class UnknownKeyError(InvalidInputError, KeyError):
+    """A column or ledger entry a result does not have: an :class:`~tractive.errors.InvalidInputError`
+    naming the nearest key and the ones there are, and a :class:`KeyError` as any lookup's."""
+
+    def __str__(self) -> str:  # a KeyError would show its message in quotes
+        return str(self.args[0]) if self.args else ""
+
+
+def unknown_key(what: str, key, keys) -> UnknownKeyError:
+    """The error for ``key``, not among ``keys`` (named ``what``: 'column', 'ledger entry')."""
+    keys = [str(k) for k in keys]
+    return UnknownKeyError(f"no {what} {printable(repr(key))}{suggest(key, keys)}; there are: {', '.join(keys)}")
+
+
+class Summary(dict):
+    """A result's summary: a plain ``dict`` whose lookup of a key it lacks raises
+    :class:`UnknownKeyError` (a ``KeyError``) naming the nearest key (``.get`` is unchanged)."""
+
+    def __missing__(self, key):
+        raise unknown_key("summary key", key, self)
+
 
 #: Operating-mode labels of each sample (four-quadrant operation, see :func:`tractive.paper.drivetrain.operating_mode`).
 MODES = ("motoring", "regenerating", "idle")
@@ -51,10 +74,12 @@ class EnergyLedger:
                 raise InvalidInputError(f"ledger entry {e.key}: side must be supply, use or info, got {e.side!r}")
 
     def __getitem__(self, key: str) -> float:
+        """The energy of the entry ``key`` [J]; an unknown key raises :class:`UnknownKeyError` (a
+        ``KeyError``) naming the nearest entry."""
         for e in self.entries:
             if e.key == key:
                 return e.energy_j
-        raise KeyError(key)
+        raise unknown_key("ledger entry", key, [e.key for e in self.entries])
 
     @property
     def supply_j(self) -> float:
@@ -137,18 +162,25 @@ class Result:
     name: str = "run"
     parameters: dict[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if isinstance(self.summary, dict) and not isinstance(self.summary, Summary):
+            object.__setattr__(self, "summary", Summary(self.summary))
+
+    @keyword_hints
     def to_csv(self, path, *, overwrite: bool = False) -> None:
         """Write the time series to CSV (refuses to replace an existing file unless ``overwrite``)."""
         from tractive.output.save import write_timeseries
 
         write_timeseries(self.timeseries, path, overwrite=overwrite)
 
+    @keyword_hints
     def to_parquet(self, path, *, overwrite: bool = False) -> None:
         """Write the time series to Parquet (needs the ``parquet`` extra: pyarrow)."""
         from tractive.output.save import write_timeseries
 
         write_timeseries(self.timeseries, path, overwrite=overwrite, fmt="parquet")
 
+    @keyword_hints
     def save(self, out_dir, *, overwrite: bool = False, figures: bool = True, fmt: str = "csv", inputs=()) -> list:
         """Write summary.json, ledger.csv, the time series and (optionally) the figures to ``out_dir``,
         all or none of them (:func:`tractive.output.save.save_result`)."""
@@ -156,6 +188,7 @@ class Result:
 
         return save_result(self, out_dir, overwrite=overwrite, figures=figures, fmt=fmt, inputs=inputs)
 
+    @keyword_hints
     def plot(self, out_dir=None, *, overwrite: bool = False):
         """The figures of this run.
 
@@ -204,7 +237,10 @@ class Result:
                 f".summary ({len(self.summary)} keys), .plot(), .save(folder)</small></p></div>")
 
     def column(self, name: str) -> np.ndarray:
-        """One time-series column as a numpy array."""
+        """One time-series column as a numpy array; an unknown name raises :class:`UnknownKeyError`
+        (a ``KeyError``) naming the nearest column and listing them."""
+        if not isinstance(name, str) or name not in self.timeseries.columns:
+            raise unknown_key("column", name, self.timeseries.columns)
         return self.timeseries[name].to_numpy()
 
 

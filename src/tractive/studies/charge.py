@@ -47,7 +47,7 @@ import pandas as pd
 
 from tractive._checks import check_scalar
 from tractive.errors import InvalidInputError
-from tractive.output.results import EnergyLedger, LedgerEntry
+from tractive.output.results import EnergyLedger, LedgerEntry, Summary
 from tractive.vehicle.params import Charging, Vehicle
 from tractive.output.text import format_rows
 
@@ -329,7 +329,7 @@ def charge(vehicle: Vehicle, soc_from: float, soc_to: float, charger: Charger) -
     timeseries = pd.DataFrame({"time_s": time, "soc": grid, "current_a": current, "terminal_voltage_v": volt,
                                "emf_v": emf, "terminal_power_w": p_term, "grid_power_w": p_grid,
                                "limit": names.astype(str)})
-    return ChargeResult(summary=summary, timeseries=timeseries, ledger=ledger)
+    return ChargeResult(summary=Summary(summary), timeseries=timeseries, ledger=ledger)
 
 
 def _reachable_soc(vehicle, s0, s1, p_limit, i_max, v_max, i_term) -> float:
