@@ -334,3 +334,63 @@ def test_the_ci_script_installs_chromium():
     script = (ROOT / ".ci" / "run").read_text()
     assert "apt-get install" in script and "chromium" in script
     assert os.access(ROOT / ".ci" / "run", os.R_OK)
+
+
+def test_hover_labels_carry_the_whole_trace_name(bolt_wltc):
+    # plotly cuts a trace name at 15 characters in the hover: "battery terminals (discharge +)" and
+    # "battery terminal voltage" were both "battery term...", two runs of one car both "2017 Chevrol..."
+    run = read_report_figures(run_report(bolt_wltc))[0]
+    assert run["layout"]["hoverlabel"]["namelength"] == -1
+    other = tractive.simulate(tractive.load_vehicle("chevrolet_bolt_2017").replace(**{"body.mass_kg": 1900.0}),
+                              tractive.load_cycle("wltc_class3b"), name="2017 Chevrolet Bolt, 1900 kg")
+    figures = read_report_figures(comparison_report([bolt_wltc, other]))
+    assert figures[0]["layout"]["hoverlabel"]["namelength"] == -1
+
+
+_HOVER_SCRIPT = """<script>
+(function wait() {
+  if (!document.body.getAttribute("data-rendered")) { return setTimeout(wait, 50); }
+  var gd = document.getElementById("tractive-figure-0");
+  Plotly.Fx.hover(gd, {xval: 547}, ["xy"]);
+  setTimeout(function () {
+    var texts = Array.prototype.map.call(gd.querySelectorAll(".hoverlayer text"), function (t) { return t.textContent; });
+    console.log("hover: " + texts.join(" | "));
+  }, 200);
+})();
+</script></body>"""
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="needs Debian's chromium (apt-get install chromium; .ci/run installs it)")
+def test_the_hover_of_a_comparison_tells_the_runs_apart_in_chromium(tmp_path):
+    bolt, udds = tractive.load_vehicle("chevrolet_bolt_2017"), tractive.load_cycle("udds")
+    runs = [tractive.simulate(bolt, udds, name="2017 Chevrolet Bolt, 1758 kg"),
+            tractive.simulate(bolt.replace(**{"body.mass_kg": 1900.0}), udds, name="2017 Chevrolet Bolt, 1900 kg")]
+    html = tmp_path / "cmp.html"
+    html.write_text(comparison_report(runs).replace("</body>", _HOVER_SCRIPT, 1), encoding="utf-8")
+    hover = [line for line in open_in_chromium(html, tmp_path / "cmp.png", tmp_path / "profile", height=900)
+             if "hover: " in line]
+    assert hover, "no hover label was drawn"
+    assert "2017 Chevrolet Bolt, 1758 kg" in hover[0] and "2017 Chevrolet Bolt, 1900 kg" in hover[0], hover[0]
+    speed = runs[0].timeseries.set_index("time_s")["speed_m_per_s"][547.0] * 3.6
+    assert f"{speed:.7g}" in hover[0]  # the value shown is the run's, in km/h
+
+
+@pytest.mark.parametrize(("call", "message"), [
+    (lambda r, p: run_report(r, p, overwrite="no"), "overwrite must be True or False"),  # replaced the file
+    (lambda r, p: run_report(r, 3), "report file must be a file path"),
+    (lambda r, p: comparison_report(r), "a comparison needs a list of results, got SimulationResult (for one run: "
+                                        "run_report)"),
+    (lambda r, p: comparison_report([r, r], labels="ab"), "labels must be a list of names"),  # labels 'a', 'b'
+    (lambda r, p: range_report(r), "a range report needs a range estimate"),  # an AttributeError
+    (lambda r, p: read_report_data(p.parent / "none.html"), "does not exist"),  # FileNotFoundError
+    (lambda r, p: read_report_data(p.parent), "is a folder"),
+    (lambda r, p: read_report_data('<script type="application/json" id="tractive-data">{"kind": "ru'),
+     "is not valid JSON (the file is cut short or edited)"),
+])
+def test_more_bad_input(tmp_path, bolt_wltc, call, message):
+    path = tmp_path / "mine.html"
+    path.write_text("mine")
+    with pytest.raises(InvalidInputError) as err:
+        call(bolt_wltc, path)
+    assert message in str(err.value)
+    assert path.read_text() == "mine"

@@ -34,7 +34,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from tractive._files import atomic_write
+from tractive._checks import keyword_hints
+from tractive._files import as_path, atomic_write, check_flag
 from tractive.errors import InvalidInputError
 from tractive.units import ZERO_CELSIUS_K
 
@@ -126,15 +127,29 @@ def _script_json(text: str, element_id: str):
     if start < 0:
         raise InvalidInputError(f"not a tractive report: no {element_id} block")
     start += len(marker)
-    return json.loads(text[start:text.index("</script>", start)])
+    end = text.find("</script>", start)
+    try:
+        return json.loads(text[start:end if end >= 0 else len(text)])
+    except ValueError as exc:  # cut short or edited
+        raise InvalidInputError(f"the {element_id} block of the report is not valid JSON (the file is cut short or "
+                                f"edited): {exc}") from None
 
 
 def _read_text(path_or_html: str | Path) -> str:
     if isinstance(path_or_html, str) and path_or_html.lstrip().startswith("<"):
         return path_or_html
-    return Path(path_or_html).read_text(encoding="utf-8")
+    p = as_path(path_or_html, "report")
+    try:
+        return p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InvalidInputError(f"report {p} does not exist") from None
+    except IsADirectoryError:
+        raise InvalidInputError(f"report {p} is a folder; give the report's .html file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"cannot read report {p}: {exc}") from None
 
 
+@keyword_hints
 def read_report_data(path_or_html) -> dict:
     """The data block of a report (a file path, or the HTML text itself)."""
     return _script_json(_read_text(path_or_html), _DATA_ID)
@@ -152,6 +167,7 @@ def decode_arrays(obj):
     return obj
 
 
+@keyword_hints
 def read_report_figures(path_or_html) -> list[dict]:
     """The plotly figures of a report (``data`` and ``layout``), typed arrays decoded to numpy."""
     return [decode_arrays(f) for f in _script_json(_read_text(path_or_html), _FIGURES_ID)]
@@ -245,7 +261,7 @@ class _Page:
 def _finish(page: _Page, data: dict, path, overwrite: bool) -> str:
     text = page.render(data)
     if path is not None:
-        p = Path(path)
+        p = as_path(path, "report file")
         if p.is_dir():
             raise InvalidInputError(f"{p} is a folder; give a file name such as report.html")
         if p.exists() and not overwrite:
@@ -365,7 +381,9 @@ def _stacked(make_subplots, rows: list[tuple[str, float]], title: str):
     for i, (label, _) in enumerate(rows, start=1):
         fig.update_yaxes(title_text=label, row=i, col=1)
     fig.update_xaxes(title_text="time [s]", row=len(rows), col=1)
-    fig.update_layout(title=title, template="plotly_white", hovermode="x unified",
+    # the whole trace name in the hover (plotly cuts it at 15 characters: two runs of one vehicle, or
+    # "battery terminals" and "battery terminal voltage", were the same "battery term...")
+    fig.update_layout(title=title, template="plotly_white", hovermode="x unified", hoverlabel={"namelength": -1},
                       legend={"groupclick": "toggleitem"}, margin={"l": 70, "r": 20, "t": 60, "b": 50})
     return fig
 
@@ -582,6 +600,7 @@ def _ledger_data(ledger) -> list[dict]:
             for e in ledger.entries]
 
 
+@keyword_hints
 def run_report(result, path=None, *, overwrite: bool = False) -> str:
     """The report of one run: time series, ledger flows, operating points, summary, parameters.
 
@@ -601,6 +620,7 @@ def run_report(result, path=None, *, overwrite: bool = False) -> str:
     """
     go, make_subplots = _plotly()
     _check_result(result)
+    check_flag("overwrite", overwrite)
     from tractive.output.results import SimulationResult
 
     simulation = isinstance(result, SimulationResult)
@@ -646,6 +666,7 @@ def run_report(result, path=None, *, overwrite: bool = False) -> str:
     return _finish(page, data, path, overwrite)
 
 
+@keyword_hints
 def comparison_report(results, path=None, *, labels=None, overwrite: bool = False) -> str:
     """The report of several runs side by side (vehicles, cycles or both).
 
@@ -653,11 +674,22 @@ def comparison_report(results, path=None, *, labels=None, overwrite: bool = Fals
     every run over time, consumption and the ledger entries as bars, and the summaries as one table.
     """
     go, make_subplots = _plotly()
-    results = list(results)
+    check_flag("overwrite", overwrite)
+    from tractive.output.results import Result
+
+    try:
+        if isinstance(results, (Result, str, dict)):
+            raise TypeError
+        results = list(results)
+    except TypeError:
+        raise InvalidInputError(f"a comparison needs a list of results, got {type(results).__name__}"
+                                + (" (for one run: run_report)" if isinstance(results, Result) else "")) from None
     if len(results) < 1:
         raise InvalidInputError("a comparison needs at least one result")
     for r in results:
         _check_result(r)
+    if labels is not None and not isinstance(labels, (list, tuple)):
+        raise InvalidInputError(f"labels must be a list of names, one per result, got {type(labels).__name__}")
     labels = [r.name for r in results] if labels is None else [str(x) for x in labels]
     if len(labels) != len(results):
         raise InvalidInputError(f"{len(labels)} labels for {len(results)} results")
@@ -712,6 +744,7 @@ def comparison_report(results, path=None, *, labels=None, overwrite: bool = Fals
     return _finish(page, data, path, overwrite)
 
 
+@keyword_hints
 def measured_report(vehicle_name: str, comparisons, path=None, *, statistics: dict | None = None,
                     overwrite: bool = False) -> str:
     """Measured runs against the simulation of the same vehicle over their speed traces.
@@ -729,6 +762,7 @@ def measured_report(vehicle_name: str, comparisons, path=None, *, statistics: di
         Figures over all runs, shown as a table.
     """
     go, make_subplots = _plotly()
+    check_flag("overwrite", overwrite)
     comparisons = list(comparisons)
     if not comparisons:
         raise InvalidInputError("give at least one measured run to compare")
@@ -780,6 +814,7 @@ def measured_report(vehicle_name: str, comparisons, path=None, *, statistics: di
     return _finish(page, data, path, overwrite)
 
 
+@keyword_hints
 def range_report(range_result, path=None, *, overwrite: bool = False) -> str:
     """The report of a range estimate: range and shortcut, SOC against distance, the repeated run.
 
@@ -788,6 +823,10 @@ def range_report(range_result, path=None, *, overwrite: bool = False) -> str:
     series and the ledger.
     """
     go, make_subplots = _plotly()
+    check_flag("overwrite", overwrite)
+    if not (hasattr(range_result, "summary") and hasattr(range_result, "soc_trace")):
+        raise InvalidInputError(f"a range report needs a range estimate (tractive.estimate_range, or a saved one: "
+                                f"tractive.output.load.read_range), got {type(range_result).__name__}")
     s, trace, sim = range_result.summary, range_result.soc_trace, getattr(range_result, "simulation", None)
     extra = {"vehicle": s.get("vehicle"), "cycle": s.get("cycle")}
     if sim is not None:
@@ -841,6 +880,7 @@ def _axis_label(key: str, units: dict) -> str:
 _METRIC_LABELS = {"consumption_wh_per_km": "consumption [Wh/km]", "range_km": "range, usable energy / consumption [km]"}
 
 
+@keyword_hints
 def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | None = None,
                aggregates: dict | None = None, max_rows: int = 500, overwrite: bool = False) -> str:
     """The report of a parameter sweep.
