@@ -232,3 +232,8 @@ def test_default_voltage_limit_lets_a_full_pack_take_c_over_20():
     constant = pack_vehicle({"emf_v": 380.0, "internal_resistance_ohm": 0.05})
     assert default_voltage_limit_v(constant) == math.inf
     assert charge(constant, 0.1, 1.0, parse_charger("dc:50")).summary["voltage_limit_v"] is None
+
+
+def test_a_keyword_typo_names_the_parameter():
+    with pytest.raises(TypeError, match=r"'soc_form' \(did you mean 'soc_from'\?\)"):
+        charge(load_vehicle("chevrolet_bolt_2017"), soc_form=0.1, soc_to=0.8, charger=parse_charger("dc:50"))

@@ -178,3 +178,13 @@ def test_docs_tables_are_current():
     for (page, name), table in module.tables().items():
         text = (root / page).read_text(encoding="utf-8")
         assert module.replace_table(text, name, table) == text, f"{page}: {name} is not current"
+
+
+def test_flags_and_the_cache_are_checked():
+    bolt = load_vehicle("chevrolet_bolt_2017")
+    with pytest.raises(InvalidInputError, match="performance must be True or False, got 'no'"):  # ran it before
+        label_figures(bolt, performance="no")
+    with pytest.raises(InvalidInputError, match="cache must be a dict"):  # a TypeError from inside epa before
+        label_figures(bolt, performance=False, cache=[])
+    with pytest.raises(TypeError, match=r"'charger_eff' \(did you mean 'charger_efficiency'\?\)"):
+        label_figures(bolt, charger_eff=0.9)

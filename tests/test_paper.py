@@ -139,3 +139,15 @@ def test_road_load_of_the_c_class(result):
     v = 100 / 3.6
     expected = 0.5 * 1.225 * 2.2 * 0.26 * (v + 1.25) ** 2 + 0.013 * 1625 * 9.81
     assert result.summary["road_load_force_at_100_kmh_n"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_scenario_that_is_no_name_and_an_option_typo_are_named():
+    from tractive.paper.scenarios import run_scenario
+
+    for bad in (["paper"], None, 3):  # a list was a TypeError (unhashable) from the lookup
+        with pytest.raises(InvalidInputError, match="scenario must be a name or a scenario TOML file"):
+            get_scenario(bad)
+    with pytest.raises(TypeError, match=r"'gian' \(did you mean 'gain'\?\); allowed: time_step_s, gain, vehicle"):
+        run_scenario("paper", gian="exact")
+    with pytest.raises(TypeError, match=r"'time_step' \(did you mean 'time_step_s'\?\)"):
+        run_paper(time_step=0.1)

@@ -296,3 +296,13 @@ def test_bad_run_arguments():
         run_performance(car, soc=0.99)  # outside the SOC window 0.05-0.95
     with pytest.raises(InvalidInputError, match="Vehicle"):
         run_performance("chevrolet_bolt_2017")
+
+
+def test_speeds_that_are_not_numbers_are_named():
+    bolt = load_vehicle("chevrolet_bolt_2017")
+    with pytest.raises(InvalidInputError, match=r"speed_m_per_s must be numeric \[m/s\], got text"):  # was 10 m/s
+        full_throttle(bolt, ["10"])
+    with pytest.raises(InvalidInputError, match="must be finite and >= 0 m/s, got -5 m/s"):
+        full_throttle(bolt, [1.0, -5.0])
+    with pytest.raises(TypeError, match=r"'grade_speed' \(did you mean 'grade_speed_kmh'\?\)"):
+        run_performance(bolt, grade_speed=50)

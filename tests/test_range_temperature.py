@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -60,9 +61,12 @@ def test_preconditioning_saves_range_in_the_cold():
     ({"temperatures_c": ["cold"]}, "must be numbers"),
     ({"temperatures_c": [-7.0, 22.0, -7.0]}, "-7 degC is given more than once"),
     ({"preconditioned": "yes"}, "preconditioned must be True or False"),
+    ({"temperatures_c": ["20"]}, "must be numbers"),  # was 20 degC
+    ({"temperatures_c": [True]}, "must be numbers"),  # was 1 degC
+    ({"temperatures_c": [[-7.0, 22.0]]}, "a list of numbers [degC], got an array of shape (1, 2)"),  # "at least one"
 ])
 def test_bad_input(kwargs, message):
-    with pytest.raises(InvalidInputError, match=message):
+    with pytest.raises(InvalidInputError, match=re.escape(message)):
         range_against_temperature(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"), **kwargs)
 
 
@@ -107,3 +111,8 @@ def test_range_at_an_ambient_temperature_on_the_command_line(capsys):
     assert main(["range", "--vehicle", "nissan_leaf_2013_measured_cells", "--cycle", "udds",
                  "--ambient-temperature", "-300"]) == 2
     assert "ambient_temperature_c = -300 degC is out of range" in capsys.readouterr().err
+
+
+def test_a_keyword_typo_names_the_parameter():
+    with pytest.raises(TypeError, match=r"'temperatures' \(did you mean 'temperatures_c'\?\)"):
+        range_against_temperature(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"), temperatures=[0.0])

@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from tractive._checks import check_scalar
+from tractive._checks import check_numbers, check_scalar, keyword_hints
 from tractive.errors import InvalidInputError
 from tractive.output.results import Summary
 from tractive.physics.motor import electrical_power_w
@@ -155,6 +155,7 @@ def _terminal_power_w(vehicle, w_m, torque):
     return p_elec, p_dc + vehicle.auxiliary.power_w
 
 
+@keyword_hints
 def full_throttle(vehicle: Vehicle, speed_m_per_s, grade_rad=0.0, *, soc: float | None = None) -> dict:
     """Drive force and the state of the drivetrain at full throttle, at each speed.
 
@@ -181,9 +182,14 @@ def full_throttle(vehicle: Vehicle, speed_m_per_s, grade_rad=0.0, *, soc: float 
         with the largest drive force, the first of equals).
     """
     vehicle = _vehicle(vehicle)
-    v = np.atleast_1d(np.asarray(speed_m_per_s, dtype=float))
+    check_numbers("speed_m_per_s", speed_m_per_s, "m/s")
+    try:
+        v = np.atleast_1d(np.asarray(speed_m_per_s, dtype=float))
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"speed_m_per_s must be numeric [m/s], got {speed_m_per_s!r:.60}") from None
     if not np.all(np.isfinite(v)) or np.any(v < 0.0):
-        raise InvalidInputError("speed_m_per_s must be finite and >= 0 m/s")
+        bad = v[~(np.isfinite(v) & (v >= 0.0))][0]
+        raise InvalidInputError(f"speed_m_per_s must be finite and >= 0 m/s, got {bad:g} m/s")
     theta = check_scalar("grade_rad", grade_rad, "rad", gt=-math.pi / 2, lt=math.pi / 2)
     tr = vehicle.transmission
     gears = [_in_gear(vehicle, v, theta, soc, ratio, eta) for ratio, eta in zip(tr.ratios, tr.efficiencies)]
@@ -283,6 +289,7 @@ def _net_force(vehicle, v, grade, soc) -> float:
     return float(full_throttle(vehicle, [v], grade, soc=soc)["net_force_n"][0])
 
 
+@keyword_hints
 def top_speed(vehicle: Vehicle, *, soc: float | None = None) -> tuple[float, str]:
     """Highest steady speed on the flat [m/s] and what sets it.
 
@@ -310,6 +317,7 @@ def top_speed(vehicle: Vehicle, *, soc: float | None = None) -> tuple[float, str
     return lo, str(full_throttle(vehicle, [lo], soc=soc)["limit"][0])
 
 
+@keyword_hints
 def gradeability(vehicle: Vehicle, speed_m_per_s: float = 0.0, *, soc: float | None = None) -> float | None:
     """Steepest grade [rad] on which full throttle still holds ``speed_m_per_s`` (0: can start).
 
@@ -340,6 +348,7 @@ def _speed_grid(vehicle, v_end, marks):
     return np.unique(np.concatenate([np.linspace(0.0, v_end, n + 1), extra]))
 
 
+@keyword_hints
 def acceleration_run(vehicle: Vehicle, end_speed_m_per_s: float, *, grade_rad: float = 0.0, soc: float | None = None,
                      marks=()) -> dict:
     """Full-throttle run from standstill to ``end_speed_m_per_s``, integrated in speed.
@@ -374,6 +383,7 @@ def _time_at(run: dict, speed: float) -> float | None:
     return float(np.interp(speed, v, run["time_s"]))
 
 
+@keyword_hints
 def run_performance(vehicle: Vehicle, *, grade_speed_kmh: float = 100.0, soc: float | None = None) -> PerformanceResult:
     """The full-throttle figures of ``vehicle`` (see the module docstring).
 

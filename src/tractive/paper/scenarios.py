@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tractive._checks import check_memory, check_scalar, suggest
+from tractive._checks import check_memory, check_scalar, describe_value, keyword_hints, suggest
 from tractive._files import special_file_kind
 from tractive.errors import InvalidInputError
 from tractive.output.results import DrivetrainResult
@@ -97,6 +97,7 @@ class Scenario:
         """The scenario's vehicle, loaded when given by name or file."""
         return self.vehicle if isinstance(self.vehicle, Vehicle) else load_vehicle(self.vehicle)
 
+    @keyword_hints
     def run(self, *, time_step_s: float | None = None, gain: str = "pi", vehicle: Vehicle | None = None) -> DrivetrainResult:
         """Simulate the scenario; ``vehicle`` replaces the scenario's own when given."""
         t, w, tq = self.demand(time_step_s)
@@ -221,7 +222,10 @@ def list_scenarios() -> list[str]:
 
 def get_scenario(name: str) -> Scenario:
     """The built-in scenario called ``name`` (or a scenario TOML file); an unknown name raises."""
-    if isinstance(name, str) and name.lower().endswith(".toml"):
+    if not isinstance(name, str):
+        raise InvalidInputError(f"scenario must be a name or a scenario TOML file, got {describe_value(name, 60)}; "
+                                f"built-in scenarios: {', '.join(_SCENARIOS)}")
+    if name.lower().endswith(".toml"):
         return read_scenario_toml(name)
     try:
         return _SCENARIOS[name]
@@ -236,6 +240,7 @@ def run_scenario(name: str, *, time_step_s: float | None = None, **options) -> D
     return get_scenario(name).run(time_step_s=time_step_s, **options)
 
 
+@keyword_hints
 def run_paper(*, time_step_s: float = 0.01, gain: str = "pi") -> DrivetrainResult:
     """Run the paper's case (section 4) and return its result: one call for the whole reproduction."""
     return run_scenario("paper", time_step_s=time_step_s, gain=gain)

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from tractive._checks import check_scalar
+from tractive._checks import check_scalar, keyword_hints
 from tractive.errors import InvalidInputError
 from tractive.output.results import EnergyLedger, LedgerEntry, Summary
 from tractive.vehicle.params import Charging, Vehicle
@@ -217,6 +217,7 @@ def _refine_switches(vehicle, grid, codes, p_limit, i_max, v_max):
     return extra
 
 
+@keyword_hints
 def charge(vehicle: Vehicle, soc_from: float, soc_to: float, charger: Charger) -> ChargeResult:
     """Charge ``vehicle`` from ``soc_from`` to ``soc_to`` at ``charger`` (see the module docstring).
 

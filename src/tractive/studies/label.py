@@ -59,7 +59,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from tractive._checks import check_scalar
+from tractive._checks import check_flag, check_scalar, keyword_hints
 from tractive.chain.simulate import ON_LIMIT_ADVICE
 from tractive.errors import InfeasibleDemandError, InvalidInputError
 from tractive.studies.epa import (CHARGER_EFFICIENCY, KM_PER_MILE, WH_PER_GALLON_GASOLINE_EQUIVALENT, cycle_summary,
@@ -109,6 +109,7 @@ def _kwh_per_100mi(wh_per_km: float) -> float:
     return wh_per_km * KM_PER_MILE / 10.0
 
 
+@keyword_hints
 def label_figures(vehicle: Vehicle, *, charger_efficiency: float = CHARGER_EFFICIENCY, performance: bool = True,
                   cache: dict | None = None) -> dict[str, Any]:
     """The US and WLTP label figures of ``vehicle`` (see the module docstring).
@@ -136,6 +137,9 @@ def label_figures(vehicle: Vehicle, *, charger_efficiency: float = CHARGER_EFFIC
     if not isinstance(vehicle, Vehicle):
         raise InvalidInputError(f"vehicle must be a tractive Vehicle, got {type(vehicle).__name__}")
     eta = check_scalar("charger_efficiency", charger_efficiency, "", gt=0.0, le=1.0)
+    check_flag("performance", performance)
+    if cache is not None and not isinstance(cache, dict):
+        raise InvalidInputError(f"cache must be a dict (or None), got {type(cache).__name__}")
     runs = {}
     for key, name in LABEL_CYCLES.items():
         try:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from tractive._checks import check_numbers, keyword_hints
 from tractive.chain.range import estimate_range
 from tractive.cycles.cycle import DriveCycle
 from tractive.errors import InvalidInputError
@@ -96,6 +97,7 @@ def _one(vehicle: Vehicle, cycle: DriveCycle, ambient_c: float, on_limit: str) -
             "hvac_share_percent": 100.0 * hvac_share}
 
 
+@keyword_hints
 def range_against_temperature(vehicle: Vehicle, cycle: DriveCycle, temperatures_c=DEFAULT_TEMPERATURES_C, *,
                               preconditioned: bool = False, on_limit: str = "continue") -> RangeTemperatureResult:
     """Range of ``vehicle`` on ``cycle`` repeated, at each ambient temperature, HVAC on and off.
@@ -119,10 +121,13 @@ def range_against_temperature(vehicle: Vehicle, cycle: DriveCycle, temperatures_
         raise InvalidInputError(f"cycle '{cycle.name}' has its own ambient_temperature_c; range against temperature "
                                 "gives each run one temperature: use a cycle without that column")
     try:
+        check_numbers("temperatures", temperatures_c, "degC")  # "20" or True were taken as 20 and 1 degC
         temps = np.atleast_1d(np.asarray(temperatures_c, dtype=float))
     except (TypeError, ValueError):
         raise InvalidInputError(f"temperatures must be numbers [degC], got {temperatures_c!r:.60}") from None
-    if temps.ndim != 1 or temps.size == 0:
+    if temps.ndim != 1:
+        raise InvalidInputError(f"temperatures must be a list of numbers [degC], got an array of shape {temps.shape}")
+    if temps.size == 0:
         raise InvalidInputError("give at least one ambient temperature [degC]")
     bad = ~((temps >= _RANGE_C[0]) & (temps <= _RANGE_C[1]))
     if bad.any():
