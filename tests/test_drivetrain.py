@@ -184,3 +184,10 @@ def test_random_drivetrains_balance_and_stay_physical(speeds, torques, km, ra, l
         assert exact.summary[key] >= 0.0
     pi = simulate_drivetrain(t, w, tq, dt)
     assert np.isfinite(pi.timeseries.select_dtypes("number").to_numpy()).all()
+
+
+def test_a_keyword_typo_names_the_parameter():
+    from tractive.paper.drivetrain import simulate_drivetrain
+
+    with pytest.raises(TypeError, match=r"'torque_nm' \(did you mean 'torque_n_m'\?\)"):
+        simulate_drivetrain([0.0, 1.0], [0.0, 1.0], torque_nm=[0.0, 1.0], vehicle=None)

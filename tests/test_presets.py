@@ -709,3 +709,9 @@ def test_vehicle_files_refuse_what_is_no_path_and_a_truthy_overwrite(tmp_path):
     assert mine.read_text() == "mine"
     with pytest.raises(TypeError, match=r"'overwite' \(did you mean 'overwrite'\?\)"):
         bolt.write_toml(mine, overwite=True)
+
+
+def test_a_keyword_typo_of_load_vehicle_names_the_parameter():
+    with pytest.raises(TypeError, match=r"load_vehicle\(\) got an unexpected keyword argument 'name'; allowed: "
+                                        r"name_or_path"):
+        load_vehicle(name="chevrolet_bolt_2017")

@@ -32,7 +32,7 @@ from tractive.physics import motor as mot
 from tractive.errors import InvalidInputError
 from tractive.output.results import DrivetrainResult, EnergyLedger, LedgerEntry
 from tractive.physics.roadload import tractive_energy_j
-from tractive._checks import as_finite_array
+from tractive._checks import as_finite_array, keyword_hints
 from tractive.vehicle.params import Vehicle
 
 __all__ = ["drivetrain_parameters", "simulate_drivetrain", "operating_mode", "speed_torque_quadrant", "trapezoid_j"]
@@ -92,6 +92,7 @@ def trapezoid_j(time_s, power_w) -> float:
     return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(time_s)))
 
 
+@keyword_hints
 def simulate_drivetrain(
     time_s,
     speed_rad_per_s,

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from tractive._checks import keyword_hints
 from tractive._files import special_file_kind
 from tractive.errors import InvalidInputError
 from tractive.vehicle.params import Vehicle, read_vehicle_toml
@@ -85,6 +86,7 @@ def _unknown(name: str) -> InvalidInputError:
 _LISTED = 8
 
 
+@keyword_hints
 def load_vehicle(name_or_path: str | os.PathLike) -> Vehicle:
     """A vehicle from a preset name or from a vehicle TOML file.
 
