@@ -35,6 +35,7 @@ class RangeResult:
     summary
         ``range_km``, ``range_m``, ``usable_energy_j``, ``cycles_completed``, ``energy_used_j``
         (chemical), ``battery_terminal_energy_j``, ``shortcut_range_km``, ``single_cycle_consumption_wh_per_km``, ...
+        (every key in docs/simulation.md, "Range")
     soc_trace
         Table of ``time_s``, ``distance_m``, ``soc`` over the whole run, up to the end of range.
     simulation
