@@ -151,3 +151,20 @@ def test_a_scenario_that_is_no_name_and_an_option_typo_are_named():
         run_scenario("paper", gian="exact")
     with pytest.raises(TypeError, match=r"'time_step' \(did you mean 'time_step_s'\?\)"):
         run_paper(time_step=0.1)
+
+
+def test_every_summary_key_and_column_of_outputs_md_is_there_and_no_other():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "outputs.md").read_text(encoding="utf-8")
+
+    def rows(start, end):
+        part = text[text.index(start):text.index(end)]
+        return re.findall(r"^\| `([a-z][a-z0-9_]*)` \|", part, re.M)
+
+    r = run_paper()
+    assert set(r.summary) == set(rows("## `summary.json`", "## `timeseries.csv`"))
+    assert list(r.timeseries.columns) == rows("## `timeseries.csv`", "## `ledger.csv`")  # in file order
+    ledger = text[text.index("Rows, in order:"):text.index("## `parameters.json`")]
+    assert [e.key for e in r.ledger.entries] + ["energy_balance_residual_j"] == re.findall(r"`([a-z_]+_j)`", ledger)

@@ -28,3 +28,15 @@ def test_range_needs_net_consumption():
     downhill = DriveCycle("downhill", np.arange(0.0, 101.0), np.full(101, 15.0), grade_rad=np.full(101, -0.1))
     with pytest.raises(InvalidInputError, match="uses no net charge"):
         estimate_range(load_vehicle("chevrolet_bolt_2017"), downhill)
+
+
+def test_every_key_of_a_range_summary_is_documented_and_every_documented_one_is_there():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "simulation.md").read_text(encoding="utf-8")
+    start = text.index("Its summary (`range.json`")
+    part = text[start:text.index("\n\n", start)].split(":", 1)[1]
+    r = estimate_range(load_vehicle("nissan_leaf_24kwh_2016"), load_cycle("udds"))
+    assert set(r.summary) == set(re.findall(r"`([a-z][a-z0-9_]*)`", part))
+    assert list(r.soc_trace.columns) == ["time_s", "distance_m", "soc"]

@@ -296,3 +296,21 @@ def test_a_keyword_typo_names_the_parameter():
     with pytest.raises(TypeError, match=r"simulate\(\) got an unexpected keyword argument 'onlimit' \(did you mean "
                                         r"'on_limit'\?\); allowed: vehicle, cycle, on_limit, initial_soc"):
         simulate(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"), onlimit="continue")
+
+
+def _documented(start: str, end: str) -> set[str]:
+    """The names in backquotes of docs/simulation.md between ``start`` and ``end``."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "simulation.md").read_text(encoding="utf-8")
+    part = text[text.index(start):text.index(end, text.index(start))]
+    return set(re.findall(r"`([a-z][a-z0-9_]*)`", part.split(":", 1)[1]))
+
+
+def test_every_summary_key_and_column_is_documented_and_every_documented_one_is_there():
+    from tractive.vehicle.presets import load_vehicle
+
+    r = simulate(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"))
+    assert set(r.summary) == _documented("`summary.json` keys (SI", "`timeseries.csv` columns")
+    assert set(r.timeseries.columns) == _documented("`timeseries.csv` columns", "## Range")
