@@ -231,6 +231,15 @@ def test_ledger_balances_for_every_preset_on_every_cycle(preset):
         assert abs(led.residual_j) < 1e-9 * led.throughput_j, cycle_name
         assert led["friction_brake_energy_j"] >= -1e-9 and led["motor_loss_j"] > 0, cycle_name
         assert r.summary["regen_energy_j"] <= -led["wheel_energy_negative_j"] + led["aux_energy_j"], cycle_name
+        # and against the time series' own integral and the ledger's other identities (docs/simulation.md)
+        scale, ts = led.throughput_j, r.timeseries
+        terminal = float(np.sum(ts["battery_power_w"].to_numpy()[1:] * np.diff(ts["time_s"].to_numpy())))
+        assert terminal == pytest.approx(led["battery_terminal_energy_j"], abs=1e-9 * scale), cycle_name
+        assert led["battery_chemical_energy_j"] == pytest.approx(
+            led["battery_terminal_energy_j"] + led["battery_internal_loss_j"], abs=1e-12 * scale), cycle_name
+        wheel = led["wheel_energy_positive_j"] + led["wheel_energy_negative_j"]
+        parts = sum(led[k] for k in ("aero_energy_j", "rolling_energy_j", "grade_energy_j", "inertia_energy_j"))
+        assert wheel == pytest.approx(parts, abs=1e-12 * scale), cycle_name
 
 
 def test_an_empty_battery_is_refused():
@@ -314,3 +323,4 @@ def test_every_summary_key_and_column_is_documented_and_every_documented_one_is_
     r = simulate(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"))
     assert set(r.summary) == _documented("`summary.json` keys (SI", "`timeseries.csv` columns")
     assert set(r.timeseries.columns) == _documented("`timeseries.csv` columns", "## Range")
+
