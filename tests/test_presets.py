@@ -715,3 +715,12 @@ def test_a_keyword_typo_of_load_vehicle_names_the_parameter():
     with pytest.raises(TypeError, match=r"load_vehicle\(\) got an unexpected keyword argument 'name'; allowed: "
                                         r"name_or_path"):
         load_vehicle(name="chevrolet_bolt_2017")
+
+
+def test_replace_names_the_nearest_key_as_replace_takes_it():
+    bolt = load_vehicle("chevrolet_bolt_2017")
+    # was "(did you mean 'mass_kg'?)", which replace() refuses in turn
+    with pytest.raises(InvalidInputError, match=r"unknown key 'body.mass' \(did you mean 'body.mass_kg'\?\); valid keys "
+                                                r"of \[body\]: mass_kg, "):
+        bolt.replace(**{"body.mass": 1500.0})
+    assert bolt.replace(**{"battery.capacity_ah": 100.0}).battery.capacity_ah == 100.0

@@ -999,6 +999,12 @@ class Vehicle:
                 continue
             if section not in _SECTIONS:
                 raise InvalidInputError(f"unknown section {section!r} in {key!r}{suggest(section, _SECTIONS)}")
+            names = [f.name for f in dataclasses.fields(_SECTIONS[section]) if f.init]
+            if section == "battery":
+                names += list(_CELL_KEYS)
+            if field not in names:  # the nearest key as replace() takes it, 'body.mass_kg', not 'mass_kg'
+                raise InvalidInputError(f"unknown key {printable(key)!r}{suggest(key, [f'{section}.{n}' for n in names])}; "
+                                        f"valid keys of [{section}]: {', '.join(names)}")
             data.setdefault(section, {})
             data[section][field] = value
         return vehicle_from_dict(data)
