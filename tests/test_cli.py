@@ -332,7 +332,7 @@ def test_set_changes_a_parameter_as_the_file_would(capsys):
 
 
 @pytest.mark.parametrize("setting, message", [
-    ("body.mass_kilo=1900", "unknown key 'body.mass_kilo' (did you mean 'mass_kg'?)"),
+    ("body.mass_kilo=1900", "unknown key 'body.mass_kilo' (did you mean 'body.mass_kg'?)"),
     ("body.mass_kg=-3", "body.mass_kg = -3 kg is out of range"),
     ("body.mass_kg", "give SECTION.KEY=VALUE"),
     ("bodi.mass_kg=1", "unknown section 'bodi'"),
