@@ -291,6 +291,60 @@ def test_reversed_current_sign_is_caught(true_vehicle, runs, tmp_path):
     np.testing.assert_allclose(right.battery_current_a, udds.battery_current_a, rtol=1e-11)
 
 
+def test_a_voltage_or_current_logged_a_thousand_times_off_is_refused(true_vehicle, runs, tmp_path, capsys):
+    import dataclasses
+    import re
+
+    from tractive.cli.main import main
+    from tractive.studies.calibrate import check_run_fits_pack, energy_traces, validate_measured
+
+    udds = runs[0]
+    # the Bolt's pack (its file): OCV 328.48 to 401.47 V, 0.0315 ohm
+    lo, hi, ohm = 328.481224881, 401.472, 0.0315488470352
+    assert (min(true_vehicle.battery.ocv_v), max(true_vehicle.battery.ocv_v)) == (lo, hi)
+    median = float(np.median(udds.battery_voltage_v))
+    for factor, cause in ((1000.0, r"Logged in mV\? \(1000 times too large"), (1e-3, r"Logged in kV\? \(1000 times too small"),
+                          (2.0, "Logged in mV"), (0.49 * lo / median, "Logged in kV")):
+        off = dataclasses.replace(udds, battery_voltage_v=udds.battery_voltage_v * factor)
+        message = (rf"^measured run 'udds': median battery voltage {median * factor:.6g} V is far outside the pack voltage "
+                   rf"of vehicle '.*' \(open-circuit {lo:.4g} to {hi:.4g} V\); allowed: {0.5 * lo:.4g} to {1.5 * hi:.4g} V "
+                   rf".*{cause}.*another pack")
+        for call in (lambda: validate_measured(true_vehicle, [off]), lambda: energy_traces(true_vehicle, off),
+                     lambda: calibrate([off], true_vehicle, parameters=["a"]), lambda: evaluate_run(true_vehicle, off)):
+            with pytest.raises(InvalidInputError, match=message):
+                call()
+    # inside the bounds the check passes (the run is then simulated as given)
+    for factor in (0.51 * lo / median, 1.49 * hi / median):
+        check_run_fits_pack(dataclasses.replace(udds, battery_voltage_v=udds.battery_voltage_v * factor), true_vehicle)
+    # a current in mA: above the short-circuit current E/R, which no pack passes
+    short_circuit = hi / ohm
+    milli = dataclasses.replace(udds, battery_current_a=udds.battery_current_a * 1000.0)
+    peak = int(np.argmax(np.abs(milli.battery_current_a)))
+    with pytest.raises(InvalidInputError, match=rf"^measured run 'udds': battery current {milli.battery_current_a[peak]:.6g} A at "
+                       rf"t = {udds.time_s[peak]:g} s is above the short-circuit current .*, {re.escape(f'{short_circuit:.4g}')} A .*mA"):
+        validate_measured(true_vehicle, [milli])
+    for amps, refused in ((0.99 * short_circuit, False), (-1.01 * short_circuit, True)):
+        current = udds.battery_current_a.copy()
+        current[5] = amps
+        one = dataclasses.replace(udds, battery_current_a=current)
+        if refused:
+            with pytest.raises(InvalidInputError, match="short-circuit current"):
+                check_run_fits_pack(one, true_vehicle)
+        else:
+            check_run_fits_pack(one, true_vehicle)
+    with pytest.raises(InvalidInputError, match="^vehicle must be a tractive Vehicle, got str"):
+        check_run_fits_pack(udds, "chevrolet_bolt_2017")
+    # the command line: one line naming the file, status 2
+    vehicle_file = true_vehicle.write_toml(tmp_path / "true.toml")
+    path = write_run(dataclasses.replace(udds, battery_voltage_v=udds.battery_voltage_v * 1000.0), tmp_path / "mv.csv")
+    for args in (["validate", "--vehicle", str(vehicle_file)],
+                 ["calibrate", "--base", str(vehicle_file), "--out", str(tmp_path / "fit.toml"), "--parameters", "a"]):
+        assert main([*args, "--measured", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert f"measured run 'mv' ({path})" in err and "Logged in mV?" in err and err.count("\n") == 1
+    assert not (tmp_path / "fit.toml").exists()
+
+
 def test_bad_arguments(true_vehicle, runs):
     with pytest.raises(InvalidInputError, match=r"unknown calibration parameter 'mas'.*did you mean 'mass'"):
         calibrate(runs, true_vehicle, parameters=["mas"])
@@ -302,6 +356,20 @@ def test_bad_arguments(true_vehicle, runs):
         calibrate([runs[0], runs[0]], true_vehicle)
     with pytest.raises(InvalidInputError, match="window_s"):
         calibrate(runs, true_vehicle, window_s=0.0)
+    # a window longer than a run: refused by the fit and by the check alike, naming the shortest run
+    from tractive.studies.calibrate import validate_measured
+
+    shortest = min(runs, key=lambda r: r.duration_s)
+    long = shortest.duration_s + 1.0
+    message = (rf"^window_s = {long:g} s is longer than measured run '{shortest.name}' \({shortest.duration_s:g} s\)"
+               rf".*allowed: above 0 s up to {shortest.duration_s:g} s")
+    with pytest.raises(InvalidInputError, match=message):
+        calibrate(runs, true_vehicle, window_s=long)
+    with pytest.raises(InvalidInputError, match=message):
+        validate_measured(true_vehicle, runs, window_s=long)
+    with pytest.raises(InvalidInputError, match=message):
+        evaluate_run(true_vehicle, shortest, window_s=long)
+    assert evaluate_run(true_vehicle, shortest, window_s=shortest.duration_s)["windows"] == 1
     with pytest.raises(InvalidInputError, match="current_sign must be one of"):
         read_measured_csv("whatever.csv", current_sign="negative")
 
@@ -558,6 +626,16 @@ def test_validate_command_with_measured_runs(true_vehicle, csv_runs, tmp_path, c
                  "--measured", str(csv_runs[0])]) == 2
     err = capsys.readouterr().err
     assert "cannot follow" in err and "Traceback" not in err and err.count("\n") == 1
+    assert "on_limit" not in err and "on-limit" not in err  # options validate does not have
+    # --window longer than a run: validate refuses it as calibrate does, with status 2 and one line
+    longest = max(pd.read_csv(p)["time_s"].iloc[-1] for p in csv_runs) + 10.0
+    for args in (["validate", "--vehicle", str(vehicle_file)],
+                 ["calibrate", "--base", str(vehicle_file), "--out", str(tmp_path / "w.toml"), "--parameters", "a"]):
+        assert main([*args, "--current-sign", "discharge-negative", "--window", f"{longest:g}",
+                     "--measured", *map(str, csv_runs)]) == 2
+        err = capsys.readouterr().err
+        assert f"window_s = {longest:g} s is longer than measured run" in err and "allowed: above 0 s up to" in err
+        assert err.count("\n") == 1
 
 
 def test_measured_run_repair_fills_the_electrical_columns(runs, tmp_path, capsys):
@@ -697,6 +775,12 @@ def test_hvac_first_then_the_rest(thermal_truth, thermal_runs):
     assert hv["cabin.conductance_w_per_k"]["value"] == pytest.approx(120.0, rel=2e-3)
     assert "cabin.conductance_w_per_k" not in cal.report["parameters"]
     assert cal.vehicle.cabin.conductance_w_per_k == pytest.approx(120.0, rel=2e-3)
+    # every parameter of the first fit is held in the second (the A/C COP is also a default thermal
+    # parameter of the fit to battery energy, and is not fitted twice)
+    assert "hvac.ac_carnot_fraction" in hv
+    for key, entry in hv.items():
+        assert key not in cal.report["parameters"], key
+        assert PARAMETERS[key].value(cal.vehicle) == pytest.approx(entry["value"], rel=1e-12), key
     text = format_report(cal.report)
     assert "HVAC model fitted to the logged HVAC power first" in text
 
@@ -855,3 +939,22 @@ def test_calibrate_command_line_prior(true_vehicle, csv_runs, tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["priors"] == {}
     assert main([*args, "--no-prior", "--prior", "c=0.05"]) == 2
     assert "--no-prior and --prior contradict" in capsys.readouterr().err
+
+
+def test_the_cold_road_is_fitted_only_on_runs_that_come_cold_enough(thermal_truth, thermal_runs):
+    """The cold road acts below its reference (20 degC): by default it is fitted only when a run's mean
+    ambient is THERMAL_SPAN_K below that, else held at the base's value, and the notes say so."""
+    from tractive.studies.calibrate import THERMAL_SPAN_K
+
+    base = thermal_truth.replace(**{"road_load.a_n": 70.0})
+    warm = [r for r in thermal_runs if r.name.endswith("hot")]  # 30 and 33 degC: a span, none cold
+    mild = DriveCycle("udds_mild", *_cycle_arrays("udds"), ambient_temperature_c=20.0 - THERMAL_SPAN_K + 0.5)
+    runs = warm + [synthetic_thermal_run(thermal_truth, mild, np.random.default_rng(3))]
+    cal = calibrate(runs, base)
+    key = "warm_up.cold_road_coefficient_per_k"
+    assert key not in cal.report["parameters"]
+    assert cal.vehicle.warm_up.cold_road_coefficient_per_k == base.warm_up.cold_road_coefficient_per_k
+    assert any(n.startswith(f"held at the base's value: {key} (it acts below 20 degC; the coldest run's mean ambient, "
+                            "15.5 degC") for n in cal.report["notes"])
+    # a run 5 K or more below the reference: fitted
+    assert key in calibrate(thermal_runs, base).report["parameters"]

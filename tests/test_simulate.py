@@ -127,6 +127,24 @@ def test_coast_down_coefficients_equal_the_body_they_come_from():
         assert b[key] == pytest.approx(a[key], rel=1e-12)
 
 
+def test_a_caller_gives_its_own_advice_for_a_trace_miss():
+    from tractive.chain.simulate import ON_LIMIT_ADVICE
+
+    weak = CAR.replace(**{"motor.max_power_w": 40e3})
+    cycle = load_cycle("us06")
+    with pytest.raises(InfeasibleDemandError) as default:
+        simulate(weak, cycle)
+    assert str(default.value).endswith(ON_LIMIT_ADVICE)
+    with pytest.raises(InfeasibleDemandError) as own:
+        simulate(weak, cycle, limit_advice="; raise motor.max_power_w")
+    assert str(own.value) == str(default.value).removesuffix(ON_LIMIT_ADVICE) + "; raise motor.max_power_w"
+    with pytest.raises(InfeasibleDemandError) as none:
+        simulate(weak, cycle, limit_advice="")
+    assert "on_limit" not in str(none.value) and str(none.value).endswith(" s")
+    with pytest.raises(InvalidInputError, match="^limit_advice must be a string .*got int$"):
+        simulate(CAR, cycle, limit_advice=3)
+
+
 def test_weak_motor_is_a_trace_miss():
     weak = CAR.replace(**{"motor.max_power_w": 40e3})
     cycle = load_cycle("us06")
@@ -246,6 +264,16 @@ def test_an_empty_battery_is_refused():
     long = load_cycle("hwfet").repeat(60)  # about 1000 km
     with pytest.raises(InfeasibleDemandError, match=r"the battery is empty \(SOC below 0\) at t = "):
         simulate(CAR, long)
+
+
+def test_a_pack_charged_beyond_full_is_refused_with_the_same_words_as_the_cli():
+    from tractive.chain.simulate import pack_state
+
+    assert pack_state(-0.01) == "empty (SOC below 0)" and pack_state(0.2) == "overfull (SOC above 1)"
+    t = np.arange(0.0, 3600.0 * 3, 1.0)  # three hours down a 6 % slope at 15 m/s from a full pack: regen fills it
+    downhill = DriveCycle("downhill", t, np.full(t.size, 15.0), grade_rad=np.full(t.size, -math.atan(0.06)))
+    with pytest.raises(InfeasibleDemandError, match=r"the battery is overfull \(SOC above 1\) at t = "):
+        simulate(CAR, downhill, initial_soc=1.0)
 
 
 def test_stop_at_soc_cuts_the_run():

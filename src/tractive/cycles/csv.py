@@ -117,6 +117,9 @@ MAX_ROAD_GRADE = 0.30
 #: Steepest grade a cycle file's ``grade`` column (rise over run) may give (45 degrees): beyond any
 #: road, so a larger value is a percentage, refused.
 MAX_GRADE_COLUMN = 1.0
+#: Steepest angle a cycle file's ``grade_rad`` column may give [rad]: the same 45 degrees (100 %),
+#: so a grade logged in degrees (3 degrees read as 3 rad, or 1.2 as 257 %) is refused.
+MAX_GRADE_RAD_COLUMN = math.atan(MAX_GRADE_COLUMN)
 #: An altitude change between two samples of more than this [m] plus MAX_ROAD_GRADE times the
 #: distance travelled, while moving, is a jump (a spike or a step of the logger), not road: spread
 #: over ALTITUDE_JUMP_SPREAD_M of road and reported. The i3 trips change by at most 0.2 m per second; a GPS fix that changes
@@ -307,6 +310,13 @@ def _fill_gaps(t: np.ndarray, v: np.ndarray, name: str, label: str, idx, max_gap
 _REPAIRED = " (repaired: "
 _GRADE_NOTE = " (grade from elevation_m: "
 _POSITIONS_NOTE = " (positions: "
+_UNREAD_NOTE = " (columns not read: "
+#: Names of columns that look like a grade or an altitude, or like the air temperature, under a name
+#: the reader does not know (``grade_percent``, ``altitude_m``, ``temperature_c``): without a column it
+#: knows for that quantity, the road is taken as level or the air at the default temperature, and a
+#: note names them.
+_GRADE_LIKE = re.compile(r"(^|[_ ])(grade|slope|gradient|incline|elevation|elev|altitude|alt|height)([_ ]|$)")
+_AMBIENT_LIKE = re.compile(r"(^|[_ ])(ambient|outside|outdoor)([_ ]|$)|^(air[_ ]?)?(temp|temperature)([_ ]|$)")
 
 
 def _repaired_source(source: str, notes: list, marker: str = _REPAIRED) -> str:
@@ -317,7 +327,25 @@ def repair_note(source: str) -> str | None:
     """The line to show a user for a trace whose reading changed or derived something: a repair
     (``repair=True``), the grade from ``elevation_m`` or the check of the positions (None when
     there is nothing to say)."""
-    return f"note: {source}" if any(m in source for m in (_REPAIRED, _GRADE_NOTE, _POSITIONS_NOTE)) else None
+    return (f"note: {source}" if any(m in source for m in (_REPAIRED, _GRADE_NOTE, _POSITIONS_NOTE, _UNREAD_NOTE))
+            else None)
+
+
+def _unread_columns(columns, grade_cols) -> list[str]:
+    """Notes on columns that look like a grade, an altitude or the air temperature under a name the
+    reader does not know, where it read no column of that quantity."""
+    notes = []
+    if not grade_cols:
+        like = [c for c in columns if _GRADE_LIKE.search(c)]
+        if like:
+            notes.append(f"{', '.join(repr(printable(c, 40)) for c in like)}: the grade is read from "
+                         f"{', '.join(GRADE_COLUMNS)} only, so the road is taken as level; rename the column to use it")
+    if AMBIENT_COLUMN not in columns:
+        like = [c for c in columns if _AMBIENT_LIKE.search(c)]
+        if like:
+            notes.append(f"{', '.join(repr(printable(c, 40)) for c in like)}: the ambient temperature is read from "
+                         f"{AMBIENT_COLUMN} (degC) only; rename the column to use it")
+    return notes
 
 
 def haversine_m(latitude_deg: np.ndarray, longitude_deg: np.ndarray) -> np.ndarray:
@@ -682,20 +710,24 @@ def _cycle_from_table(frame: pd.DataFrame, *, label: str, name: str, source: str
                 f"grade is a fraction, 5 % is 0.05; allowed: -{MAX_GRADE_COLUMN:g} to {MAX_GRADE_COLUMN:g} (45 degrees; "
                 "the steepest streets reach about 0.35)")
         grade = np.arctan(grade_raw)
-    elif grade_cols[0] == "grade_rad":  # any angle a DriveCycle takes (write_cycle_csv writes this column)
-        bad = ~(np.abs(grade_raw) < HALF_PI)
-        if bad.any():
+    elif grade_cols[0] == "grade_rad":  # up to 45 degrees, as write_cycle_csv writes it
+        bad = ~(np.abs(grade_raw) <= MAX_GRADE_RAD_COLUMN)
+        if bad.any():  # degrees, most likely
             i = int(np.argmax(bad))
+            g = float(grade_raw[i])
+            steep = (f"would be {100 * math.tan(g):.4g} % ({math.degrees(g):.4g} degrees)" if abs(g) < HALF_PI
+                     else "is not between -pi/2 and pi/2")
             raise InvalidInputError(
-                f"{label}: grade_rad {grade_raw[i]:g} at {where(idx[i])} is not between -pi/2 and pi/2 (radians, "
-                "not degrees)"
-            )
+                f"{label}: grade_rad {g:g} at {where(idx[i])} {steep}; grade_rad is an angle in radians, not degrees "
+                f"({g:g} degrees is {math.radians(g):.4g} rad); allowed: -{MAX_GRADE_RAD_COLUMN:.6g} to "
+                f"{MAX_GRADE_RAD_COLUMN:.6g} (45 degrees, 100 %; the steepest streets reach about 0.34)")
         grade = grade_raw
     try:
         DriveCycle(name=name, time_s=time, speed_m_per_s=speed, source=source)  # time and distance first
     except InvalidInputError as exc:
         raise InvalidInputError(f"{label}: {exc}") from None
     source = _repaired_source(source, filled)
+    source = _repaired_source(source, _unread_columns(columns, grade_cols), _UNREAD_NOTE)
     logged = bool(positions) or AMBIENT_COLUMN in columns or (bool(grade_cols) and grade_cols[0] == "elevation_m")
     if check_gaps or logged:  # a logged trip (not a piecewise-linear cycle, which may have any spacing)
         _check_time_gaps(time, speed, label, idx, max_gap_s, where)
@@ -743,7 +775,9 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
                    grade_smoothing_m: float = DEFAULT_GRADE_SMOOTHING_M) -> DriveCycle:
     """Read a speed trace from a CSV file.
 
-    Columns (names are matched ignoring case and surrounding spaces; other columns are ignored):
+    Columns (names are matched ignoring case and surrounding spaces; other columns are ignored, and one
+    that looks like a grade, an altitude or the air temperature under another name is named in the
+    source's note, :func:`repair_note`):
 
     - ``time_s``: sample times (s), strictly increasing, any spacing;
     - speed, one or more of ``speed_m_per_s``, ``speed_mps`` (m/s) or ``speed_kmh`` (km/h). The
@@ -751,7 +785,8 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
       plus 0.1 %);
       Without a speed column, positions (below) give the speed;
     - grade, optional, at most one of ``grade`` (rise over run, a fraction; converted with
-      arctan), ``grade_rad`` (angle, rad) or ``elevation_m`` (a logged altitude, m: the grade is
+      arctan; at most 1, 45 degrees), ``grade_rad`` (angle, rad; at most
+      :data:`MAX_GRADE_RAD_COLUMN`, the same 45 degrees: a larger value is a grade in degrees) or ``elevation_m`` (a logged altitude, m: the grade is
       derived robustly, see the module docstring: jumps spread, changes at standstill ignored,
       the altitude averaged over ``grade_smoothing_m`` metres of road, the grade bounded to
       :data:`MAX_ROAD_GRADE`; over intervals without movement the grade of the last movement is
@@ -815,9 +850,17 @@ def write_cycle_csv(cycle: DriveCycle, path: str | os.PathLike[str], overwrite: 
     samples. The file is written into a temporary file in the same folder and renamed into place,
     so a half-written cycle never has the final name. An existing file is kept
     (:class:`InvalidInputError`) unless ``overwrite`` is true, and only a regular file is replaced.
+    A cycle with a grade steeper than 45 degrees, which :func:`read_cycle_csv` refuses, is refused.
     """
     if not isinstance(cycle, DriveCycle):
         raise InvalidInputError(f"write_cycle_csv needs a DriveCycle, got {type(cycle).__name__}")
+    steep = np.abs(cycle.grade_rad) > MAX_GRADE_RAD_COLUMN
+    if steep.any():  # a file read_cycle_csv would refuse
+        i = int(np.argmax(steep))
+        raise InvalidInputError(
+            f"cannot write cycle '{printable(cycle.name)}' as CSV: its grade {cycle.grade_rad[i]:g} rad at t = "
+            f"{cycle.time_s[i]:g} s is steeper than a cycle file's grade_rad may be; allowed: -{MAX_GRADE_RAD_COLUMN:.6g} "
+            f"to {MAX_GRADE_RAD_COLUMN:.6g} rad (45 degrees, 100 %)")
     p = as_path(path, "cycle file")
     check_flag("overwrite", overwrite)
     try:

@@ -80,6 +80,7 @@ from tractive._checks import check_memory, check_scalar, suggest
 from tractive._checks import printable
 from tractive.cycles.csv import MeasuredRun
 from tractive.errors import InfeasibleDemandError, InvalidInputError
+from tractive.units import ZERO_CELSIUS_K
 from tractive.vehicle.params import Vehicle, vehicle_from_dict, with_thermal_defaults
 
 __all__ = [
@@ -101,6 +102,9 @@ __all__ = [
     "format_measured",
     "sample_power_w",
     "standstill_power_w",
+    "MEASURED_VOLTAGE_FACTORS",
+    "check_run_fits_pack",
+    "check_window",
 ]
 
 #: Length of the energy windows of the residual [s].
@@ -368,6 +372,20 @@ _BYTES_PER_WINDOW_PARAMETER = 64
 _BYTES_PER_WINDOW = 128
 
 
+def check_window(runs, window_s) -> float:
+    """``window_s`` as a float, refused unless it is above 0 and no longer than the shortest run:
+    a run shorter than one window would give a single window of its own length, not of
+    ``window_s`` (the same rule for ``calibrate`` and ``validate``)."""
+    window_s = check_scalar("window_s", window_s, "s", gt=0.0)
+    short = min(runs, key=lambda r: r.duration_s)
+    if window_s > short.duration_s:
+        raise InvalidInputError(
+            f"window_s = {window_s:g} s is longer than measured run '{printable(short.name)}' ({short.duration_s:g} s): "
+            f"the run would not hold one window of that length; allowed: above 0 s up to {short.duration_s:g} s, the "
+            "duration of the shortest run (--window)")
+    return window_s
+
+
 def check_window_memory(runs, window_s: float, n_parameters: int) -> None:
     """Refuse a window so short (or runs so long) that the windows would not fit the memory budget,
     before any window array is made."""
@@ -440,6 +458,66 @@ def check_current_sign_of_run(prep: _Prepared, simulated_j: np.ndarray, who: str
             "--current-sign)")
 
 
+#: Bounds of a measured run's median battery voltage, as factors of the lowest and highest
+#: open-circuit voltage of the vehicle's pack (over SOC 0 to 1). Below half the EMF a pack gives
+#: less power the more current it passes (its maximum power point is at half its EMF), and a charge
+#: raises a cell at most to about 1.2-1.5 times its OCV (4.2 V over 3.0-3.6 V NMC, 3.65 V over
+#: 2.5-3.3 V LFP); the median of a run, mostly at moderate currents, is far inside both. A voltage
+#: logged in mV (or kV) is 1000 times outside them.
+MEASURED_VOLTAGE_FACTORS = (0.5, 1.5)
+
+
+def check_run_fits_pack(run: MeasuredRun, vehicle: Vehicle) -> None:
+    """Refuse a measured run whose voltage or current cannot be that of ``vehicle``'s pack.
+
+    * The median measured battery voltage must lie within :data:`MEASURED_VOLTAGE_FACTORS` of the
+      pack's open-circuit voltage range (a voltage logged in mV or kV, or a run of a car with
+      another pack voltage, is outside).
+    * The largest measured current (either sign) must not exceed the pack's short-circuit current,
+      its highest EMF over its lowest internal resistance (at the reference temperature): no pack
+      with that EMF and resistance passes more, its terminal voltage would be below 0. A current
+      logged in mA is outside it for any run that draws more than about 25 A at some point (the
+      presets' short-circuit currents are 3,400 to 29,000 A; their power-limited currents 3 to 30
+      times less).
+
+    Raises
+    ------
+    InvalidInputError
+        One line naming the run (and its file), both voltages or currents, the allowed range and
+        the likely cause.
+    """
+    if not isinstance(run, MeasuredRun):
+        raise InvalidInputError(f"run must be a MeasuredRun, got {type(run).__name__}")
+    if not isinstance(vehicle, Vehicle):
+        raise InvalidInputError(f"vehicle must be a tractive Vehicle, got {type(vehicle).__name__}")
+    b = vehicle.battery
+    socs = np.concatenate([[0.0, 1.0], b.ocv_soc or (), b.resistance_soc or ()])
+    emf = b.emf_at(socs)
+    lo, hi = float(np.min(emf)), float(np.max(emf))
+    who = f"measured run '{printable(run.name)}'" + (f" ({printable(run.source, 100)})" if run.source else "")
+    pack = f"vehicle '{printable(vehicle.name)}'"
+    volts = float(np.median(run.battery_voltage_v))
+    low, high = MEASURED_VOLTAGE_FACTORS[0] * lo, MEASURED_VOLTAGE_FACTORS[1] * hi
+    if not low <= volts <= high:
+        cause = ("Logged in mV? (1000 times too large: divide battery_voltage_v by 1000)" if volts > high
+                 else "Logged in kV? (1000 times too small: multiply battery_voltage_v by 1000)")
+        raise InvalidInputError(
+            f"{who}: median battery voltage {volts:.6g} V is far outside the pack voltage of {pack} (open-circuit "
+            f"{lo:.4g} to {hi:.4g} V); allowed: {low:.4g} to {high:.4g} V ({MEASURED_VOLTAGE_FACTORS[0]:g} x the lowest "
+            f"to {MEASURED_VOLTAGE_FACTORS[1]:g} x the highest open-circuit voltage: a pack under load stays above half "
+            f"its EMF, one being charged below {MEASURED_VOLTAGE_FACTORS[1]:g} times it). {cause}. Or the run is of a "
+            "car with another pack: use a vehicle whose [battery] matches it")
+    short_circuit_a = hi / float(np.min(b.resistance_at(socs)))
+    amps = np.abs(run.battery_current_a)
+    i = int(np.argmax(amps))
+    if amps[i] > short_circuit_a:
+        raise InvalidInputError(
+            f"{who}: battery current {run.battery_current_a[i]:.6g} A at t = {run.time_s[i]:g} s is above the "
+            f"short-circuit current of the pack of {pack}, {short_circuit_a:.4g} A (its highest EMF {hi:.4g} V over "
+            f"its lowest resistance: no pack with that EMF and resistance passes more); allowed: up to "
+            f"{short_circuit_a:.4g} A either way. Logged in mA? (1000 times too large: divide battery_current_a by 1000)")
+
+
 def _step_energy_j(power_w: np.ndarray, step_s: np.ndarray) -> np.ndarray:
     """Energy of each step from powers at the sample instants (trapezoids) [J]."""
     return 0.5 * (power_w[:-1] + power_w[1:]) * step_s
@@ -452,12 +530,12 @@ def _simulated_step_energy_j(vehicle: Vehicle, run: MeasuredRun, fitting: bool =
     A vehicle that cannot follow the trace is an :class:`InvalidInputError` naming the run, worded
     for the vehicle being fitted (``fitting``) or for a vehicle being checked.
     """
-    from tractive.chain.simulate import ON_LIMIT_ADVICE, simulate
+    from tractive.chain.simulate import simulate
 
-    try:
-        result = simulate(vehicle, run.cycle, on_limit="error")
+    try:  # no on_limit advice: the messages below say what to do
+        result = simulate(vehicle, run.cycle, on_limit="error", limit_advice="")
     except InfeasibleDemandError as exc:
-        reason = str(exc).removesuffix(ON_LIMIT_ADVICE)
+        reason = str(exc)
         if fitting:
             raise InvalidInputError(
                 f"measured run '{printable(run.name)}': the vehicle being fitted cannot follow the measured speed "
@@ -751,9 +829,11 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise InvalidInputError(f"measured runs must have distinct names; repeated: {', '.join(dup)}")
-    window_s = check_scalar("window_s", window_s, "s", gt=0.0)
+    window_s = check_window(runs, window_s)
     keys = _resolve_parameters(parameters)
     base_rl = road_load_form(base)
+    for r in runs:
+        check_run_fits_pack(r, base_rl)
     notes = []
     if thermal is None:
         thermal = _ambient_span_k(runs) >= THERMAL_SPAN_K
@@ -775,7 +855,11 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
         keys = tuple(k for k in keys if k not in held)
     auto_thermal = ()
     if parameters is None:
-        auto_thermal = _default_thermal_parameters(base_rl, runs)
+        # the thermal defaults, less what the HVAC-first fit has fitted (held now, as documented)
+        first = () if hvac_report is None else tuple(hvac_report["parameters"])
+        auto_keys, auto_notes = _default_thermal_parameters(base_rl, runs)
+        auto_thermal = tuple(k for k in auto_keys if k not in first)
+        notes += auto_notes
         keys = keys + tuple(k for k in auto_thermal if k not in keys)
 
     prior_keys, prior_sigmas = _resolve_priors(priors, keys)
@@ -934,7 +1018,8 @@ def evaluate_run(vehicle: Vehicle, run: MeasuredRun, *, window_s: float = DEFAUL
     windows of the window-mean power difference)."""
     if not isinstance(run, MeasuredRun):
         raise InvalidInputError(f"run must be a MeasuredRun, got {type(run).__name__}")
-    window_s = check_scalar("window_s", window_s, "s", gt=0.0)
+    window_s = check_window([run], window_s)
+    check_run_fits_pack(run, vehicle)
     check_window_memory([run], window_s, 0)
     prep = _prepare(run, window_s)
     simulated = _simulate_windows(vehicle, prep, fitting=False)
@@ -1054,6 +1139,7 @@ def energy_traces(vehicle: Vehicle, run: MeasuredRun) -> tuple[np.ndarray, np.nd
     def cumulative(e_step):
         return np.concatenate([[0.0], np.cumsum(e_step)])
 
+    check_run_fits_pack(run, vehicle)
     measured = _step_energy_j(run.battery_power_w, np.diff(run.time_s))
     return run.time_s, cumulative(measured), cumulative(_simulated_step_energy_j(vehicle, run, fitting=False))
 
@@ -1067,6 +1153,7 @@ def validate_measured(vehicle: Vehicle, runs: MeasuredRun | Iterable[MeasuredRun
     measured). A vehicle that cannot follow a measured trace is an :class:`InvalidInputError`.
     """
     runs = _run_list(runs, "give at least one measured run (--measured FILE.csv)")
+    window_s = check_window(runs, window_s)  # against the shortest of them, before any run is simulated
     rows = [evaluate_run(vehicle, r, window_s=window_s) for r in runs]
     rated = [r for r in rows if r["energy_error_percent"] is not None]  # (a run with no net energy has none)
     worst = max(rated, key=lambda r: abs(r["energy_error_percent"]), default=None)
@@ -1120,11 +1207,29 @@ def _ambient_span_k(runs: list[MeasuredRun]) -> float:
     return max(means) - min(means) if len(means) >= 2 else 0.0
 
 
-def _default_thermal_parameters(base: Vehicle, runs: list[MeasuredRun]) -> tuple[str, ...]:
-    """:data:`DEFAULT_THERMAL_PARAMETERS` whose table the base has, when the runs span ambient temperatures."""
+def _default_thermal_parameters(base: Vehicle, runs: list[MeasuredRun]) -> tuple[tuple[str, ...], list[str]]:
+    """:data:`DEFAULT_THERMAL_PARAMETERS` whose table the base has, when the runs span ambient
+    temperatures, and notes on those held.
+
+    The cold road's coefficient acts only below its reference temperature: it is fitted by default
+    only when a run's mean ambient is at least :data:`THERMAL_SPAN_K` below that reference. Runs
+    that come no colder barely exercise it, and a fit then sets it from a few kelvin, which a
+    prediction for winter multiplies (calibrated on the BMW i3's four summer trips, 1-3 K below the
+    reference: 0.047 +- 0.087 1/K, and the winter trips predicted 6.8 % high on average; held, 5.6 %).
+    """
     if _ambient_span_k(runs) < THERMAL_SPAN_K:
-        return ()
-    return tuple(k for k in DEFAULT_THERMAL_PARAMETERS if getattr(base, k.partition(".")[0]) is not None)
+        return (), []
+    keys = [k for k in DEFAULT_THERMAL_PARAMETERS if getattr(base, k.partition(".")[0]) is not None]
+    notes = []
+    cold_road = "warm_up.cold_road_coefficient_per_k"
+    if cold_road in keys:
+        coldest_c = min(float(np.mean(r.ambient_temperature_c)) for r in runs if r.ambient_temperature_c is not None)
+        reference_c = base.warm_up.reference_temperature_k - ZERO_CELSIUS_K
+        if coldest_c > reference_c - THERMAL_SPAN_K:
+            keys.remove(cold_road)
+            notes.append(f"held at the base's value: {cold_road} (it acts below {reference_c:g} degC; the coldest run's "
+                         f"mean ambient, {coldest_c:.3g} degC, is not {THERMAL_SPAN_K:g} K below that)")
+    return tuple(keys), notes
 
 
 class _HVACProblem(_Problem):
@@ -1175,7 +1280,7 @@ def fit_hvac(runs, base: Vehicle, *, parameters=None, window_s: float = DEFAULT_
         raise InvalidInputError("no run logs the HVAC's power (hvac_power_w, or heating_power_w/aircon_power_w)")
     if base.cabin is None or base.hvac is None:
         raise InvalidInputError("the HVAC fit needs a base vehicle with [cabin] and [hvac] tables")
-    window_s = check_scalar("window_s", window_s, "s", gt=0.0)
+    window_s = check_window(runs, window_s)
     auto = parameters is None
     keys = DEFAULT_HVAC_PARAMETERS if auto else _resolve_parameters(parameters)
     wrong = [k for k in keys if k.partition(".")[0] not in ("cabin", "hvac")]

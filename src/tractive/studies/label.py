@@ -60,10 +60,10 @@ import numpy as np
 import pandas as pd
 
 from tractive._checks import check_flag, check_scalar, keyword_hints
-from tractive.chain.simulate import ON_LIMIT_ADVICE
 from tractive.errors import InfeasibleDemandError, InvalidInputError
 from tractive.studies.epa import (CHARGER_EFFICIENCY, KM_PER_MILE, WH_PER_GALLON_GASOLINE_EQUIVALENT, cycle_summary,
                                   load_preset_references, reference_points)
+from tractive.studies.epa import check_charger_efficiency
 from tractive.vehicle.params import Vehicle
 from tractive.output.text import format_rows
 
@@ -136,18 +136,17 @@ def label_figures(vehicle: Vehicle, *, charger_efficiency: float = CHARGER_EFFIC
     """
     if not isinstance(vehicle, Vehicle):
         raise InvalidInputError(f"vehicle must be a tractive Vehicle, got {type(vehicle).__name__}")
-    eta = check_scalar("charger_efficiency", charger_efficiency, "", gt=0.0, le=1.0)
+    eta = check_charger_efficiency(charger_efficiency)
     check_flag("performance", performance)
     if cache is not None and not isinstance(cache, dict):
         raise InvalidInputError(f"cache must be a dict (or None), got {type(cache).__name__}")
     runs = {}
     for key, name in LABEL_CYCLES.items():
         try:
-            runs[key] = cycle_summary(vehicle, name, cache)
-        except InfeasibleDemandError as exc:  # not "use on_limit='continue'": a label drives the whole trace
-            raise InfeasibleDemandError(f"{vehicle.name} cannot drive {name} as the label test does: "
-                                        f"{str(exc).removesuffix(ON_LIMIT_ADVICE)}; a label needs the trace followed "
-                                        "throughout") from None
+            # not "use on_limit='continue'": a label drives the whole trace
+            runs[key] = cycle_summary(vehicle, name, cache, limit_advice="; a label needs the trace followed throughout")
+        except InfeasibleDemandError as exc:
+            raise InfeasibleDemandError(f"{vehicle.name} cannot drive {name} as the label test does: {exc}") from None
     dc = {k: s["consumption_wh_per_km"] for k, s in runs.items()}
     chem = {k: s["consumption_chemical_wh_per_km"] for k, s in runs.items()}
     for key, value in chem.items():
@@ -281,7 +280,7 @@ def label_validation(charger_efficiency: float = CHARGER_EFFICIENCY, *, cache: d
     """
     from tractive.vehicle.presets import load_vehicle
 
-    eta = check_scalar("charger_efficiency", charger_efficiency, "", gt=0.0, le=1.0)
+    eta = check_charger_efficiency(charger_efficiency)
     cache = {} if cache is None else cache
     refs = reference_points() if references is None else references
     published = load_published_labels().set_index("preset")
