@@ -139,3 +139,32 @@ def test_road_load_of_the_c_class(result):
     v = 100 / 3.6
     expected = 0.5 * 1.225 * 2.2 * 0.26 * (v + 1.25) ** 2 + 0.013 * 1625 * 9.81
     assert result.summary["road_load_force_at_100_kmh_n"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_scenario_that_is_no_name_and_an_option_typo_are_named():
+    from tractive.paper.scenarios import run_scenario
+
+    for bad in (["paper"], None, 3):  # a list was a TypeError (unhashable) from the lookup
+        with pytest.raises(InvalidInputError, match="scenario must be a name or a scenario TOML file"):
+            get_scenario(bad)
+    with pytest.raises(TypeError, match=r"'gian' \(did you mean 'gain'\?\); allowed: time_step_s, gain, vehicle"):
+        run_scenario("paper", gian="exact")
+    with pytest.raises(TypeError, match=r"'time_step' \(did you mean 'time_step_s'\?\)"):
+        run_paper(time_step=0.1)
+
+
+def test_every_summary_key_and_column_of_outputs_md_is_there_and_no_other():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "outputs.md").read_text(encoding="utf-8")
+
+    def rows(start, end):
+        part = text[text.index(start):text.index(end)]
+        return re.findall(r"^\| `([a-z][a-z0-9_]*)` \|", part, re.M)
+
+    r = run_paper()
+    assert set(r.summary) == set(rows("## `summary.json`", "## `timeseries.csv`"))
+    assert list(r.timeseries.columns) == rows("## `timeseries.csv`", "## `ledger.csv`")  # in file order
+    ledger = text[text.index("Rows, in order:"):text.index("## `parameters.json`")]
+    assert [e.key for e in r.ledger.entries] + ["energy_balance_residual_j"] == re.findall(r"`([a-z_]+_j)`", ledger)

@@ -694,3 +694,33 @@ def test_lfp_pack_has_the_lfp_curve():
     assert "source:lfp_ocv" in origin[("tesla_model_3_rwd_2022", "battery.ocv_v")]
     lfp_presets = {p for (p, k), o in origin.items() if k == "battery.ocv_v" and "lfp_ocv" in o}
     assert lfp_presets == {"tesla_model_3_rwd_2022"}
+
+
+def test_vehicle_files_refuse_what_is_no_path_and_a_truthy_overwrite(tmp_path):
+    bolt = load_vehicle("chevrolet_bolt_2017")
+    with pytest.raises(InvalidInputError, match="vehicle file must be a file path .*got int"):
+        read_vehicle_toml(3)
+    with pytest.raises(InvalidInputError, match="must be a file path .*got NoneType"):
+        bolt.write_toml(None)
+    mine = tmp_path / "mine.toml"
+    mine.write_text("mine")
+    with pytest.raises(InvalidInputError, match="overwrite must be True or False, got 'no'"):
+        bolt.write_toml(mine, overwrite="no")  # replaced the file before
+    assert mine.read_text() == "mine"
+    with pytest.raises(TypeError, match=r"'overwite' \(did you mean 'overwrite'\?\)"):
+        bolt.write_toml(mine, overwite=True)
+
+
+def test_a_keyword_typo_of_load_vehicle_names_the_parameter():
+    with pytest.raises(TypeError, match=r"load_vehicle\(\) got an unexpected keyword argument 'name'; allowed: "
+                                        r"name_or_path"):
+        load_vehicle(name="chevrolet_bolt_2017")
+
+
+def test_replace_names_the_nearest_key_as_replace_takes_it():
+    bolt = load_vehicle("chevrolet_bolt_2017")
+    # was "(did you mean 'mass_kg'?)", which replace() refuses in turn
+    with pytest.raises(InvalidInputError, match=r"unknown key 'body.mass' \(did you mean 'body.mass_kg'\?\); valid keys "
+                                                r"of \[body\]: mass_kg, "):
+        bolt.replace(**{"body.mass": 1500.0})
+    assert bolt.replace(**{"battery.capacity_ah": 100.0}).battery.capacity_ah == 100.0

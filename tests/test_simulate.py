@@ -249,6 +249,15 @@ def test_ledger_balances_for_every_preset_on_every_cycle(preset):
         assert abs(led.residual_j) < 1e-9 * led.throughput_j, cycle_name
         assert led["friction_brake_energy_j"] >= -1e-9 and led["motor_loss_j"] > 0, cycle_name
         assert r.summary["regen_energy_j"] <= -led["wheel_energy_negative_j"] + led["aux_energy_j"], cycle_name
+        # and against the time series' own integral and the ledger's other identities (docs/simulation.md)
+        scale, ts = led.throughput_j, r.timeseries
+        terminal = float(np.sum(ts["battery_power_w"].to_numpy()[1:] * np.diff(ts["time_s"].to_numpy())))
+        assert terminal == pytest.approx(led["battery_terminal_energy_j"], abs=1e-9 * scale), cycle_name
+        assert led["battery_chemical_energy_j"] == pytest.approx(
+            led["battery_terminal_energy_j"] + led["battery_internal_loss_j"], abs=1e-12 * scale), cycle_name
+        wheel = led["wheel_energy_positive_j"] + led["wheel_energy_negative_j"]
+        parts = sum(led[k] for k in ("aero_energy_j", "rolling_energy_j", "grade_energy_j", "inertia_energy_j"))
+        assert wheel == pytest.approx(parts, abs=1e-12 * scale), cycle_name
 
 
 def test_an_empty_battery_is_refused():
@@ -292,3 +301,54 @@ def test_blended_braking_limits_the_motor_to_its_deceleration(decel, limit):
     assert s["wheel_energy_negative_j"] == pytest.approx(-wheel_braking, rel=1e-6)
     assert s["motor_regen_shaft_energy_j"] == pytest.approx(motor_at_wheel * 0.97, rel=1e-6)
     assert s["friction_brake_energy_j"] == pytest.approx(wheel_braking - motor_at_wheel, rel=1e-6)
+
+
+def test_a_numpy_number_is_a_start_soc_and_text_is_not():
+    from tractive.vehicle.presets import load_vehicle
+
+    bolt, cycle = load_vehicle("chevrolet_bolt_2017"), load_cycle("udds").segment(0, 120)
+    reference = simulate(bolt, cycle, initial_soc=0.5)
+    for soc in (np.float32(0.5), np.int64(1) / 2, np.float64(0.5)):  # np.float32 and np.int64 were refused
+        assert simulate(bolt, cycle, initial_soc=soc).summary["soc_end"] == reference.summary["soc_end"]
+    assert simulate(bolt, cycle, initial_soc=np.int64(1)).summary["soc_start"] == 1.0
+    for bad, message in (("0.5", "initial_soc must be a number"), (np.nan, "initial_soc = nan is not finite"),
+                         (True, "initial_soc must be a number")):
+        with pytest.raises(InvalidInputError, match=message):
+            simulate(bolt, cycle, initial_soc=bad)
+    with pytest.raises(InvalidInputError, match="stop_at_soc must be a number .* got '0.5'"):  # was "out of range"
+        simulate(bolt, cycle, stop_at_soc="0.5")
+
+
+@pytest.mark.parametrize("name", [3, "", "  "])
+def test_a_run_name_is_text(name):
+    from tractive.vehicle.presets import load_vehicle
+
+    with pytest.raises(InvalidInputError, match="name must be a non-empty string"):
+        simulate(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"), name=name)
+
+
+def test_a_keyword_typo_names_the_parameter():
+    from tractive.vehicle.presets import load_vehicle
+
+    with pytest.raises(TypeError, match=r"simulate\(\) got an unexpected keyword argument 'onlimit' \(did you mean "
+                                        r"'on_limit'\?\); allowed: vehicle, cycle, on_limit, initial_soc"):
+        simulate(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"), onlimit="continue")
+
+
+def _documented(start: str, end: str) -> set[str]:
+    """The names in backquotes of docs/simulation.md between ``start`` and ``end``."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "simulation.md").read_text(encoding="utf-8")
+    part = text[text.index(start):text.index(end, text.index(start))]
+    return set(re.findall(r"`([a-z][a-z0-9_]*)`", part.split(":", 1)[1]))
+
+
+def test_every_summary_key_and_column_is_documented_and_every_documented_one_is_there():
+    from tractive.vehicle.presets import load_vehicle
+
+    r = simulate(load_vehicle("chevrolet_bolt_2017"), load_cycle("udds"))
+    assert set(r.summary) == _documented("`summary.json` keys (SI", "`timeseries.csv` columns")
+    assert set(r.timeseries.columns) == _documented("`timeseries.csv` columns", "## Range")
+

@@ -14,9 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tractive._checks import check_memory
+from tractive._checks import check_memory, keyword_hints
 from tractive.cycles.cycle import DriveCycle
 from tractive.errors import InvalidInputError
+from tractive.output.results import Summary
 from tractive.chain.simulate import BYTES_PER_SAMPLE, check_run_arguments, check_vehicle, simulate
 from tractive.vehicle.params import Vehicle
 
@@ -34,6 +35,7 @@ class RangeResult:
     summary
         ``range_km``, ``range_m``, ``usable_energy_j``, ``cycles_completed``, ``energy_used_j``
         (chemical), ``battery_terminal_energy_j``, ``shortcut_range_km``, ``single_cycle_consumption_wh_per_km``, ...
+        (every key in docs/simulation.md, "Range")
     soc_trace
         Table of ``time_s``, ``distance_m``, ``soc`` over the whole run, up to the end of range.
     simulation
@@ -45,6 +47,7 @@ class RangeResult:
     simulation: object
 
 
+@keyword_hints
 def estimate_range(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "error") -> RangeResult:
     """Range of ``vehicle`` driving ``cycle`` repeatedly from ``soc_max`` down to ``soc_min``.
 
@@ -143,7 +146,7 @@ def estimate_range(vehicle: Vehicle, cycle: DriveCycle, *, on_limit: str = "erro
                                 f"{summary[bad[0]]}): the cycle takes no net energy from the terminals")
     keep = t <= end_time
     trace = pd.DataFrame({"time_s": t[keep], "distance_m": d[keep], "soc": soc[keep]})
-    return RangeResult(summary=summary, soc_trace=trace, simulation=sim)
+    return RangeResult(summary=Summary(summary), soc_trace=trace, simulation=sim)
 
 
 def _check_memory(cycle: DriveCycle, repeats: int) -> None:
