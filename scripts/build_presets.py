@@ -529,6 +529,10 @@ REFERENCE_POWER_W = 150e3
 #: (s = 0); each at the coefficients above (m = 1) and at half of them.
 NOLOAD_SCALING = {"proportional": (1.0, 1.0), "square_root": (0.5, 1.0), "reference_unit": (0.0, 1.0),
                   "proportional_half": (1.0, 0.5), "square_root_half": (0.5, 0.5), "reference_unit_half": (0.0, 0.5)}
+#: The same candidates per drive unit (rule R-drive-units): a car with n drive units has n sets of no-load
+#: losses (each unit's rotor, bearings, gear mesh and inverter turn or idle whether it gives torque or not),
+#: each of a unit of P / n, ``P_nl = n x 150 kW x (P / (n x 150 kW))^s x m``; a car with one unit is as above.
+NOLOAD_SCALING.update({f"{k}_per_drive_unit": (*v, True) for k, v in list(NOLOAD_SCALING.items())})
 NOLOAD_DEFAULT = "reference_unit_half"
 #: The inverter (rule R-inverter). ``lumped``: the map is of motor and inverter together (the constant c_0
 #: stands for the inverter) and motor.converter_efficiency = 1, whatever the semiconductor. The others split
@@ -568,8 +572,14 @@ MAP_SPEED_FRACTIONS = (0.0, 0.01, 0.02, 0.04, 0.07, 0.1, 0.15, 0.2, 0.25, 0.3, 0
 MAP_TORQUE_FRACTIONS = (0.0, 0.01, 0.02, 0.04, 0.07, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0)
 
 
+def drive_units(drive: str) -> int:
+    """Number of drive units (rule R-drive-units) from the EPA row's drive system: one for a 2-wheel drive,
+    two (one per axle) for 4-wheel, all-wheel or part-time 4-wheel drive."""
+    return 1 if drive.strip().startswith("2-Wheel") else 2
+
+
 def motor_loss_w(motor: str, power_w: float, speed_rad_s: float, torque_n_m: float, base_speed_rad_s: float,
-                 noload=None, with_inverter: bool | None = None, drag: str | None = None) -> float:
+                 noload=None, with_inverter: bool | None = None, drag: str | None = None, units: int = 1) -> float:
     """Loss of the motor type's model [W] at a shaft operating point (the one loss model per type).
 
     The torque-dependent copper term scales with the rated power (``P c_cu x^2``: the same loss fraction at
@@ -579,16 +589,18 @@ def motor_loss_w(motor: str, power_w: float, speed_rad_s: float, torque_n_m: flo
     ``with_inverter`` False leaves out the constant c_0, which stands for the inverter when the map is of
     motor and inverter together (rule R-inverter; default: as INVERTER_DEFAULT). ``drag`` (a DRAG_CANDIDATES
     key, default DRAG_DEFAULT) ``in_road_load`` leaves out the drag present with the inverter off, which the
-    coast-down road load already holds.
+    coast-down road load already holds. ``units``: the car's drive units, for a per-unit candidate
+    (R-drive-units; the copper term is the same for any split of the torque between like units).
     """
-    s_exp, magnitude = NOLOAD_SCALING[NOLOAD_DEFAULT] if noload is None else noload
+    s_exp, magnitude, *per_unit = NOLOAD_SCALING[NOLOAD_DEFAULT] if noload is None else noload
+    n = units if per_unit and per_unit[0] else 1
     if with_inverter is None:
         with_inverter = inverter_in_map()
     c = MOTOR_LOSS_COEFFICIENTS[motor]
     x = torque_n_m / (power_w / base_speed_rad_s)
     y = speed_rad_s / base_speed_rad_s
     flux = min(1.0, 1.0 / (y * y)) if y > 0 else 1.0
-    p_noload = REFERENCE_POWER_W * (power_w / REFERENCE_POWER_W) ** s_exp * magnitude
+    p_noload = n * REFERENCE_POWER_W * (power_w / (n * REFERENCE_POWER_W)) ** s_exp * magnitude
     drag_in_road_load = DRAG_CANDIDATES[DRAG_DEFAULT if drag is None else drag]
     iron = 0.0 if drag_in_road_load and motor == "pmsm" else c["c_fe"] * y**1.5
     windage = 0.0 if drag_in_road_load else c["c_w"] * y**3
@@ -601,7 +613,7 @@ def motor_loss_w(motor: str, power_w: float, speed_rad_s: float, torque_n_m: flo
 
 
 def motor_map(motor: str, power_w: float, max_speed: float, max_torque: float, base_speed: float, noload=None,
-              with_inverter: bool | None = None, drag: str | None = None):
+              with_inverter: bool | None = None, drag: str | None = None, units: int = 1):
     """Speed axis, torque axis and efficiency table of a motor type's loss model."""
     speeds = [max_speed * f for f in MAP_SPEED_FRACTIONS]
     torques = [max_torque * f for f in MAP_TORQUE_FRACTIONS]
@@ -612,7 +624,8 @@ def motor_map(motor: str, power_w: float, max_speed: float, max_torque: float, b
             ww = speeds[1] if i == 0 else w
             tt = torques[1] if j == 0 else t
             shaft = ww * tt
-            row.append(clean(shaft / (shaft + motor_loss_w(motor, power_w, ww, tt, base_speed, noload, with_inverter, drag))))
+            row.append(clean(shaft / (shaft + motor_loss_w(motor, power_w, ww, tt, base_speed, noload, with_inverter, drag,
+                                                                   units))))
         table.append(tuple(row))
     return tuple(clean(x) for x in speeds), tuple(clean(x) for x in torques), tuple(table)
 
@@ -744,7 +757,8 @@ def epa_preset(spec: dict, epa: list[dict], fastsim_by_name: dict, cell: CellTab
              (f"source:{mtype[1]}; " if mtype else "") + "rule:R-motor-type; rule:R-motor-map")
     torque = power / BASE_SPEED_RAD_S
     prov.add(name, ["motor.max_torque_n_m", "motor.max_speed_rad_per_s"], "rule:R-base-speed")
-    speeds, torques, table = motor_map(motor, power, EPA_MAX_SPEED_RAD_S, torque, BASE_SPEED_RAD_S)
+    speeds, torques, table = motor_map(motor, power, EPA_MAX_SPEED_RAD_S, torque, BASE_SPEED_RAD_S,
+                                       units=drive_units(drive))
     prov.add(name, "motor.efficiency_scale", "rule:R-motor-map (1)")
     semi = _value(spec, "inverter")
     semiconductor = semi[0] if semi else DEFAULT_INVERTER
@@ -1284,12 +1298,14 @@ def epa_readme_section(presets: list[Preset], epa: list[dict]) -> list[str]:
     for mt, c in MOTOR_LOSS_COEFFICIENTS.items():
         extra = ", ".join(f"{k} = {v:g}" for k, v in c.items() if k not in ("c_cu", "c_fe", "c_w", "c_0")) or "-"
         lines.append(f"| {MOTOR_TYPE_NAMES[mt]} | {c['c_cu']:g} | {c['c_fe']:g} | {c['c_w']:g} | {c['c_0']:g} | {extra} |")
-    s_exp, mag = NOLOAD_SCALING[NOLOAD_DEFAULT]
+    s_exp, mag, *per_unit = NOLOAD_SCALING[NOLOAD_DEFAULT]
     lines += [
         "",
-        "No-load losses: `P_nl = 150 kW x (P / 150 kW)^s x m`. Candidates (s, m): "
+        "No-load losses: `P_nl = 150 kW x (P / 150 kW)^s x m`, or per drive unit (R-drive-units: n units of "
+        "P / n each, `P_nl = n x 150 kW x (P / (n x 150 kW))^s x m`). Candidates (s, m): "
         + ", ".join(f"`{k}` ({v[0]:g}, {v[1]:g})" for k, v in NOLOAD_SCALING.items())
-        + f". Chosen: `{NOLOAD_DEFAULT}` (s = {s_exp:g}, m = {mag:g}).",
+        + f". Chosen: `{NOLOAD_DEFAULT}` (s = {s_exp:g}, m = {mag:g}"
+        + (", per drive unit" if per_unit and per_unit[0] else "") + ").",
         "",
         "Braking candidates: " + "; ".join(
             f"`{k}`: share {v['max_fraction']:g}, fade {v['fade_speed_m_per_s']:.3g} m/s, blending "

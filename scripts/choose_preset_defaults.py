@@ -36,6 +36,9 @@ aux_candidates = {bp.AUX_DEFAULT: bp.AUX_CANDIDATES[bp.AUX_DEFAULT]} if args.at_
 refs = reference_points()
 dev = refs[(refs["split"] == "development") & (refs["flag"] == "")]
 specs = {s["name"]: s for s in bp.EPA_PRESETS}
+# the drive system of each car's EPA rows (the packaged copy of the test car list), for R-drive-units
+epa = bp.read_epa(Path(__file__).resolve().parent.parent / "src/tractive/data/reference/epa_2022_test_car_list_bev.csv")
+units = {name: bp.drive_units(bp._epa_rows(epa, specs[name])[0]["drive"]) for name in dev["preset"].unique()}
 cyc = {c: load_cycle(c) for c in ("udds", "hwfet")}
 rows = []
 for (nk, nv), ik, dk in itertools.product(bp.NOLOAD_SCALING.items(), bp.INVERTER_CANDIDATES, bp.DRAG_CANDIDATES):
@@ -44,7 +47,7 @@ for (nk, nv), ik, dk in itertools.product(bp.NOLOAD_SCALING.items(), bp.INVERTER
         v = load_vehicle(name); m = v.motor
         mt = bp._value(specs[name], "motor"); mt = mt[0] if mt else bp.DEFAULT_MOTOR
         maps[name] = bp.motor_map(mt, m.max_power_w, m.max_speed_rad_per_s, m.max_torque_n_m, bp.BASE_SPEED_RAD_S, nv,
-                                  bp.inverter_in_map(ik), dk)[2]
+                                  bp.inverter_in_map(ik), dk, units[name])[2]
         semi = bp._value(specs[name], "inverter")
         conv[name] = bp.inverter_efficiency(semi[0] if semi else bp.DEFAULT_INVERTER, ik)
     for (rk, rv), (ak, av) in itertools.product(regen_candidates.items(), aux_candidates.items()):
