@@ -37,7 +37,7 @@ def test_batch_equals_single_runs():
             for key in KEYS:
                 # the same kernel on the same numbers: equal to the last bits
                 assert row[key] == single[key], (i, cycle.name, key)
-            assert row["consumption_wh_per_km"] == pytest.approx(single["consumption_wh_per_km"], rel=1e-12)
+            assert row["consumption_wh_per_km"] == single["consumption_wh_per_km"], (i, cycle.name)
 
 
 def test_a_list_of_vehicles_and_full_results():

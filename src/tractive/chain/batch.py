@@ -56,7 +56,8 @@ def _chunk_table(summary: np.ndarray, cycle: DriveCycle, start: int) -> dict:
     residual = col["battery_chemical_energy_j"] - sum(col[k] for k in _LEDGER_USES)
     distance = col["distance_m"]
     with np.errstate(divide="ignore", invalid="ignore"):
-        consumption = np.where(distance > 0, col["battery_terminal_energy_j"] / 3.6 / distance, np.nan)
+        # the expression of simulate()'s summary, so that a batch row and a single run agree to the last bit
+        consumption = np.where(distance > 0, col["battery_terminal_energy_j"] / 3600.0 / (distance / 1e3), np.nan)
     limited_unresolved = col["unresolved_steps"] > 0
     out_of_charge = np.isfinite(col["battery_out_of_charge_at_s"])
     status = np.where(out_of_charge, "out_of_charge",
