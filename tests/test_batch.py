@@ -131,3 +131,23 @@ def test_numpy_whole_numbers_and_one_variant_number_are_taken():
     assert one.results[(1, cycle.name)].summary["battery_terminal_energy_j"] == one.table["battery_terminal_energy_j"][1]
     with pytest.raises(TypeError, match=r"'variation' \(did you mean 'variations'\?\)"):
         simulate_batch(BOLT, cycle, variation={"body.mass_kg": [1500.0]})
+
+
+def test_efficiencies_of_the_parts_that_pass_power_on_are_above_one_half():
+    """The reduction gear, the inverter and the PTC heater pass on well over half of their input; an
+    efficiency at or below 0.5 (1e-9, a percentage read wrongly) is refused, in a vehicle and as a
+    batch variation, with the reason; a value just above is a vehicle."""
+    from tractive.vehicle.params import MIN_PART_EFFICIENCY, with_thermal_defaults
+
+    thermal = with_thermal_defaults(BOLT)[0]
+    for key in ("motor.converter_efficiency", "transmission.efficiency", "hvac.ptc_efficiency"):
+        for bad in (1e-9, MIN_PART_EFFICIENCY):
+            with pytest.raises(InvalidInputError, match=rf"{key} = {bad:g} is out of range; allowed: > 0\.5 and <= 1 "
+                                                        r"\(a gear, inverter or resistive heater"):
+                thermal.replace(**{key: bad})
+        assert thermal.replace(**{key: 0.51}) is not None
+        with pytest.raises(InvalidInputError, match=rf"{key} = 0\.2 \(variant 1\) is out of range; allowed: > 0\.5 and "
+                                                    r"<= 1 \(a gear, inverter"):
+            simulate_batch(thermal, load_cycle("udds"), {key: [0.9, 0.2]})
+    with pytest.raises(InvalidInputError, match=r"gear_efficiencies\[0\] = 0\.3 is out of range"):
+        BOLT.replace(transmission={"gear_ratios": [12.0, 7.0], "gear_efficiencies": [0.3, 0.97]})

@@ -213,7 +213,7 @@ def test_varied_parameters_of_a_gearbox_vehicle():
      r"gear_ratios must be strictly decreasing .first gear the highest ratio.; it is not at index 1 \(7 then 12\)"),
     ({"gear_ratios": [12.0, 12.0], "gear_efficiencies": [0.97, 0.97]}, "strictly decreasing"),
     ({"gear_ratios": [12.0, 7.0], "gear_efficiencies": [0.97, 1.2]},
-     r"transmission.gear_efficiencies\[1\] = 1.2 is out of range; allowed: > 0 and <= 1"),
+     r"transmission.gear_efficiencies\[1\] = 1.2 is out of range; allowed: > 0.5 and <= 1"),
     ({"gear_ratios": [12.0, 7.0], "gear_efficiencies": [0.0, 0.97]}, r"gear_efficiencies\[0\] = 0 is out of range"),
     ({"gear_ratios": [12.0, 7.0], "gear_efficiencies": [0.97]},
      "gear_ratios has 2 values but transmission.gear_efficiencies has 1; give one efficiency per gear"),

@@ -557,7 +557,8 @@ def _checked_fields(base: Vehicle, variations: dict, n: int) -> FieldArrays:
         if bad.any():
             i = int(np.argmax(bad))
             allowed = describe_range(meta["gt"], meta["ge"], meta["lt"], meta["le"], meta["unit"])
-            raise InvalidInputError(f"{key} = {arr[i]:g} (variant {i}) is out of range; allowed: {allowed}")
+            why = f" ({meta['reason']})" if meta.get("reason") else ""
+            raise InvalidInputError(f"{key} = {arr[i]:g} (variant {i}) is out of range; allowed: {allowed}{why}")
         out[key] = arr
     if "ambient.temperature_k" in out:
         # the density in effect follows a varied temperature as vehicle.params.air_density_kg_per_m3 has it

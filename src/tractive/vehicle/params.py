@@ -67,6 +67,8 @@ __all__ = [
     "check_efficiency_scale",
     "MIN_CHARGER_EFFICIENCY",
     "CHARGER_EFFICIENCY_REASON",
+    "MIN_PART_EFFICIENCY",
+    "PART_EFFICIENCY_REASON",
     "check_soc_in_window",
     "limit_or_default",
     "air_density_kg_per_m3",
@@ -92,6 +94,16 @@ MIN_CHARGER_EFFICIENCY = 0.5
 #: Why, as said in the message of a charger efficiency outside (0.5, 1].
 CHARGER_EFFICIENCY_REASON = ("a charger delivering less than half the power it draws would turn more into heat than "
                              "into charge; chargers convert about 85-97 %")
+#: Lowest efficiency of a part that passes power on, the reduction gear, the motor's converter
+#: (inverter) and the PTC heater: the same bound as the chargers'. Each turns well over nine tenths
+#: of its input into its output (gears 95-99 %, inverters 90-99.5 %, a resistive heater's heat about
+#: all of its power); a value such as 1e-9, or a percentage read wrongly, is a mistake. (A motor's own
+#: efficiency map may hold low values at the edges of its range, and is not bounded so.)
+MIN_PART_EFFICIENCY = 0.5
+#: Why, as said in the message of such an efficiency outside (0.5, 1].
+PART_EFFICIENCY_REASON = ("a gear, inverter or resistive heater that turned more than half of its input into heat "
+                          "would be no part of a car; gears convert 95-99 %, inverters 90-99.5 %, a PTC heater "
+                          "about all of its power into heat")
 
 
 # -- the rules between fields, written once: the objects below apply them to their values, the
@@ -225,11 +237,11 @@ class Transmission(Validated):
     section: ClassVar[str] = "transmission"
     gear_ratio: float | None = quantity("", gt=0.0, le=100.0, default=None,
                                         description="Motor speed / wheel speed (one gear; or gear_ratios)")
-    efficiency: float | None = quantity("", gt=0.0, le=1.0, default=None,
+    efficiency: float | None = quantity("", gt=MIN_PART_EFFICIENCY, le=1.0, default=None, reason=PART_EFFICIENCY_REASON,
                                         description="Efficiency in both directions of power flow (one gear)")
     gear_ratios: tuple | None = table("", gt=0.0, le=100.0, min_size=1, default=None,
                                       description="Ratio of each gear of a gearbox, first gear first, strictly decreasing")
-    gear_efficiencies: tuple | None = table("", gt=0.0, le=1.0, min_size=1, default=None,
+    gear_efficiencies: tuple | None = table("", gt=MIN_PART_EFFICIENCY, le=1.0, min_size=1, default=None,
                                             description="Efficiency of each gear, both directions (one per gear_ratios)")
     shift_rule: str | None = dataclasses.field(default=None, metadata={
         "choices": SHIFT_RULES, "description": "Shift rule of a gearbox: " + ", ".join(SHIFT_RULES)
@@ -388,7 +400,7 @@ class Motor(Validated):
     constant_loss_w: float | None = quantity("W", ge=0.0, le=1e5, default=None,
                                              description="Constant loss C while the motor turns (type loss_model; default 0)")
     efficiency_scale: float = quantity("", gt=0.0, le=2.0, default=1.0, description="Multiplier on the efficiency (calibration)")
-    converter_efficiency: float = quantity("", gt=0.0, le=1.0, default=1.0,
+    converter_efficiency: float = quantity("", gt=MIN_PART_EFFICIENCY, le=1.0, default=1.0, reason=PART_EFFICIENCY_REASON,
                                            description="Efficiency of the converter/inverter between battery and motor")
 
     def __post_init__(self) -> None:
@@ -794,7 +806,7 @@ class HVAC(Validated):
                                       description="Largest heat the HVAC gives or takes")
     max_power_w: float = quantity("W", ge=0.0, le=5e4, default=5000.0,
                                   description="Largest electrical power of the HVAC (heater or compressor)")
-    ptc_efficiency: float = quantity("", gt=0.0, le=1.0, default=1.0,
+    ptc_efficiency: float = quantity("", gt=MIN_PART_EFFICIENCY, le=1.0, default=1.0, reason=PART_EFFICIENCY_REASON,
                                      description="Heat per electrical watt of the PTC heater")
     heat_pump_carnot_fraction: float = quantity("", gt=0.0, le=1.0, default=0.167,
                                                 description="Heat pump COP as a fraction of the Carnot COP")
