@@ -605,6 +605,52 @@ def test_an_unreachable_scheduler_fails_within_seconds_naming_it(tmp_path):
     assert time.perf_counter() - start < 8.0
 
 
+def test_a_service_that_is_no_dask_scheduler_is_refused_within_seconds(tmp_path):
+    """A server that accepts the connection and then says nothing, sends bytes that are no dask
+    frame, or hangs up: one line naming the address, within the deadline, never a hang or a
+    MemoryError from a garbage frame length."""
+    import socket
+    import threading
+    import time
+
+    pytest.importorskip("distributed")
+    spec = spec_of(tmp_path, GRID)
+
+    def serve(reply):
+        server = socket.socket()
+        server.bind(("127.0.0.1", 0))
+        server.listen(4)
+
+        def answer():
+            while True:
+                try:
+                    conn, _ = server.accept()
+                except OSError:
+                    return
+                if reply is None:
+                    conn.close()
+                else:
+                    conn.sendall(reply)  # and keep the connection open
+        if reply != "silent":
+            threading.Thread(target=answer, daemon=True).start()
+        return server
+
+    cases = [("silent", "accepted the connection but gave no dask handshake within 6 s"),
+             (b"HTTP/1.0 400 Bad request\r\n\r\n" * 4, "did not answer as a dask scheduler"),
+             (None, "accepted the connection and closed it without a dask handshake")]
+    for reply, message in cases:
+        server = serve(reply)
+        address = "tcp://127.0.0.1:%d" % server.getsockname()[1]
+        start = time.perf_counter()
+        try:
+            with pytest.raises(InvalidInputError, match=re.escape(f"the dask scheduler {address} ") + ".*" + message):
+                run_sweep(spec, tmp_path / "out", scheduler=address, progress=False)
+        finally:
+            server.close()
+        assert time.perf_counter() - start < 10.0
+        assert not (tmp_path / "out" / "part-00000.parquet").exists()
+
+
 def test_tls_scheduler_gets_the_security_options(tmp_path, monkeypatch, capsys):
     """--scheduler tls://... with --tls-ca-file/--tls-cert/--tls-key reaches distributed.Client as a
     Security that requires encryption (the client is a stand-in: no network)."""
@@ -619,6 +665,10 @@ def test_tls_scheduler_gets_the_security_options(tmp_path, monkeypatch, capsys):
             raise OSError("stand-in client: no connection")
 
     monkeypatch.setattr(distributed, "Client", Client)
+    probed = []  # the probe of the handshake gets the same address and security
+    from tractive.studies.sweep import run as sweep_run
+
+    monkeypatch.setattr(sweep_run, "_probe_scheduler", lambda address, security: probed.append((address, security)))
     pem = {name: tmp_path / f"{name}.pem" for name in ("ca", "cert", "key")}
     for p in pem.values():
         p.write_text("-----BEGIN CERTIFICATE-----\n")
@@ -628,6 +678,7 @@ def test_tls_scheduler_gets_the_security_options(tmp_path, monkeypatch, capsys):
                    "--quiet"])
     assert status == 2 and "cannot connect to the dask scheduler" in capsys.readouterr().err
     security = seen["security"]
+    assert probed == [(seen["address"], security)]
     assert seen["address"] == "tls://scheduler.example:8786" and security.require_encryption
     assert (security.tls_ca_file, security.tls_client_cert, security.tls_client_key) == \
         tuple(str(pem[k]) for k in ("ca", "cert", "key"))

@@ -904,6 +904,56 @@ def _security(security, distributed):
                                 require_encryption=bool(security.get("require_encryption", bool(files))))
 
 
+def _probe_scheduler(address: str, security=None) -> None:
+    """Connect to ``address`` once and take its dask handshake, all within a deadline.
+
+    ``distributed.Client`` bounds the connection by its timeout but not the handshake after it, so
+    a server that accepts the connection and does not answer as a dask scheduler (a web server on
+    that port) would hang it, or make it read a garbage frame length (a ``MemoryError``)."""
+    import asyncio
+    import threading
+
+    from distributed.comm import connect
+    from distributed.security import Security
+
+    args = (security or Security()).get_connection_args("client")
+    outcome: list = []
+
+    async def probe() -> None:
+        comm = await connect(address, timeout=f"{SCHEDULER_TIMEOUT_S:g}s", **args)
+        await comm.close()
+
+    def run() -> None:
+        try:
+            asyncio.run(asyncio.wait_for(probe(), 2 * SCHEDULER_TIMEOUT_S))
+            outcome.append(None)
+        except BaseException as exc:  # noqa: BLE001 - reported below, in the caller's thread
+            outcome.append(exc)
+
+    thread = threading.Thread(target=run, name="tractive-scheduler-probe", daemon=True)
+    thread.start()
+    thread.join(2 * SCHEDULER_TIMEOUT_S + 2.0)
+    exc = outcome[0] if outcome else TimeoutError()
+    if exc is None:
+        return
+    from distributed.comm.core import CommClosedError
+
+    if isinstance(exc, CommClosedError):  # an OSError: it accepted, then hung up
+        raise InvalidInputError(f"the dask scheduler {describe_path(address)} accepted the connection and closed it "
+                                "without a dask handshake; is a dask scheduler listening at that address (and not "
+                                "another service)?") from None
+    if isinstance(exc, (TimeoutError, asyncio.TimeoutError)):  # an OSError too: before it
+        raise InvalidInputError(f"the dask scheduler {describe_path(address)} accepted the connection but gave no dask "
+                                f"handshake within {2 * SCHEDULER_TIMEOUT_S:g} s; is a dask scheduler listening at "
+                                "that address (and not another service)?") from None
+    if isinstance(exc, OSError):  # nothing listens, the host is unknown, TLS refused
+        raise InvalidInputError(_one_line(f"cannot connect to the dask scheduler {describe_path(address)} within "
+                                          f"{SCHEDULER_TIMEOUT_S:g} s: {exc or type(exc).__name__}")) from None
+    raise InvalidInputError(_one_line(f"the dask scheduler {describe_path(address)} did not answer as a dask scheduler "
+                                      f"({type(exc).__name__}: {exc}); is a dask scheduler listening at that address "
+                                      "(and not another service)?")) from None
+
+
 def _dask_client(scheduler, security=None):
     try:
         import distributed
@@ -921,6 +971,7 @@ def _dask_client(scheduler, security=None):
             raise InvalidInputError(f"scheduler {describe_value(scheduler)} uses TLS: give the certificates "
                                     "(--tls-ca-file, --tls-cert, --tls-key; security= in Python) or set them in "
                                     "dask's configuration (distributed.comm.tls)")
+        _probe_scheduler(scheduler, sec)
         try:
             return distributed.Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s", **({"security": sec} if sec is not None else {})), True
         except (OSError, TimeoutError) as exc:
