@@ -71,6 +71,21 @@ def test_limits_in_a_batch():
         simulate_batch(grippy, load_cycle("us06"), weak, limit_advice=None)
 
 
+def test_first_variant_numbers_the_messages_of_a_part_of_a_larger_design():
+    """A caller running variants 40.. of its design passes first_variant=40: messages name them so,
+    the table still counts from 0."""
+    weak = {"motor.max_power_w": np.array([30e3, 150e3])}
+    grippy = BOLT.replace(**{"performance.tyre_friction_coefficient": 1.0})
+    with pytest.raises(InfeasibleDemandError, match="^variant 40 on us06: the vehicle cannot follow"):
+        simulate_batch(grippy, load_cycle("us06"), weak, on_limit="error", first_variant=40)
+    with pytest.raises(InvalidInputError, match=r"body.mass_kg = -1 \(variant 41\) is out of range"):
+        simulate_batch(BOLT, load_cycle("hwfet"), {"body.mass_kg": [1500, -1]}, first_variant=40)
+    assert list(simulate_batch(grippy, load_cycle("us06"), weak, first_variant=40).table["variant"]) == [0, 1]
+    for bad in (-1, 1.5, True, "3"):
+        with pytest.raises(InvalidInputError, match="^first_variant must be a whole number >= 0"):
+            simulate_batch(BOLT, load_cycle("hwfet"), {"body.mass_kg": [1500]}, first_variant=bad)
+
+
 @pytest.mark.parametrize("variations, message", [
     ({"body.mass_kg": [1500, -1]}, r"body.mass_kg = -1 \(variant 1\) is out of range; allowed: > 0 kg"),
     ({"body.mas_kg": [1500]}, "cannot be varied in a batch .did you mean 'body.mass_kg'"),

@@ -357,6 +357,25 @@ def test_monte_carlo_report_ranks_the_sensitivities(tmp_path):
     assert src["a"] == pytest.approx(2 * x["a"].std(ddof=0) / sy) and src["c"] == 0 and r2 == pytest.approx(1)
 
 
+def test_a_grid_value_out_of_range_names_the_first_variant_that_holds_it(tmp_path):
+    """An axis is checked alone; its value i first appears in variant i x (the product of the later
+    axes' lengths), the number sweep-design prints for it."""
+    text = """
+vehicle = "chevrolet_bolt_2017"
+cycles = ["udds"]
+[grid]
+"battery.initial_soc" = [0.5, 0.9, 1.5]
+"body.mass_kg" = [1500, 1600]
+"auxiliary.power_w" = [0, 100, 200]
+"""
+    with pytest.raises(InvalidInputError, match=r"battery.initial_soc = 1.5 \(variant 12\) is out of range"):
+        spec_of(tmp_path, text)
+    design = spec_of(tmp_path, text.replace("1.5]", "0.7]")).design()
+    assert design["battery.initial_soc"].iloc[12] == 0.7 and (design["battery.initial_soc"].iloc[:12] != 0.7).all()
+    with pytest.raises(InvalidInputError, match=r"auxiliary.power_w = -5 \(variant 1\) is out of range"):
+        spec_of(tmp_path, text.replace("1.5]", "0.7]").replace("[0, 100, 200]", "[0, -5]"))
+
+
 def test_on_limit_error_stops_the_sweep_and_keeps_the_finished_chunks(tmp_path):
     from tractive.errors import InfeasibleDemandError
 

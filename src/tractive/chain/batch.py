@@ -80,7 +80,7 @@ def _chunk_table(summary: np.ndarray, cycle: DriveCycle, start: int) -> dict:
 @keyword_hints
 def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit: str = "continue",
                    chunk_size: int = 20_000, series_for=(), progress: bool = False,
-                   limit_advice: str = ON_LIMIT_ADVICE) -> BatchResult:
+                   limit_advice: str = ON_LIMIT_ADVICE, first_variant: int = 0) -> BatchResult:
     """Simulate many vehicle variants over one or more cycles.
 
     Parameters
@@ -108,6 +108,10 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
         The end of the :class:`InfeasibleDemandError` message under ``on_limit='error'``: what the
         user can do about it (default :data:`~tractive.chain.simulate.ON_LIMIT_ADVICE`; a caller
         that offers no ``on_limit`` option passes its own).
+    first_variant
+        The number that error messages give the first variant (default 0): a caller that runs a
+        part of a larger design passes the part's start, so that a message names the variant in it.
+        The table's ``variant`` column and ``series_for`` count from 0 as before.
 
     Returns
     -------
@@ -127,6 +131,8 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
         raise InvalidInputError(f"chunk_size must be a whole number >= 1, got {chunk_size!r}")
     chunk_size = int(chunk_size)
+    if isinstance(first_variant, bool) or not isinstance(first_variant, (int, np.integer)) or first_variant < 0:
+        raise InvalidInputError(f"first_variant must be a whole number >= 0, got {first_variant!r}")
     check_flag("progress", progress)
     if isinstance(vehicles, Vehicle):
         base, vehicle_list = vehicles, None
@@ -168,7 +174,7 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
 
     # validate every variation once, up front, for the whole batch
     if base is not None:
-        pack.validate_variations(base, variations, n)
+        pack.validate_variations(base, variations, n, first_variant=int(first_variant))
     parts, results = [], {}
     steps = -(-n // chunk_size) * len(cycle_list)
     bar = Progress(steps, label="batch", unit="chunk", items="runs", enabled=progress and steps > 1)
@@ -188,7 +194,7 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
                 for j in range(summary.shape[0]):
                     if summary[j, engine.SUMMARY_COLUMNS.index("limited_steps_in_cycle")] > 0:
                         raise_for_kernel_problems(summary[j], cycle, on_limit, 0.0, 0.0,
-                                                  label=f"variant {start + j} on {cycle.name}: ",
+                                                  label=f"variant {first_variant + start + j} on {cycle.name}: ",
                                                   limit_advice=limit_advice)
             table = _chunk_table(summary, cycle, start)
             for key, values in (variations or {}).items():

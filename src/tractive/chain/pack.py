@@ -514,13 +514,17 @@ def pack_variants(base, variations: dict | None = None, n: int | None = None) ->
     return VariantArrays(params=params, tables=np.repeat(table_row, n, axis=0))
 
 
-def validate_variations(base, variations: dict, n: int) -> None:
-    """Check every value of every variation of ``base`` (ranges and the rules between fields)."""
-    _checked_fields(base, variations, n)
+def validate_variations(base, variations: dict, n: int, *, first_variant: int = 0, variant_step: int = 1) -> None:
+    """Check every value of every variation of ``base`` (ranges and the rules between fields).
+
+    A message names value ``i`` as variant ``first_variant + i * variant_step``: a caller that checks
+    a part of a larger design (a slice, or one axis of a grid) passes where the part sits in it."""
+    _checked_fields(base, variations, n, number=lambda i: first_variant + i * variant_step)
 
 
-def _checked_fields(base: Vehicle, variations: dict, n: int) -> FieldArrays:
-    """The base's fields for ``n`` variants with the variations, each checked."""
+def _checked_fields(base: Vehicle, variations: dict, n: int, number=lambda i: i) -> FieldArrays:
+    """The base's fields for ``n`` variants with the variations, each checked (``number(i)``: the
+    variant number that a message gives value ``i``)."""
     out = {}
     for key, values in variations.items():
         if key not in VARIABLE_PARAMETERS:
@@ -542,7 +546,7 @@ def _checked_fields(base: Vehicle, variations: dict, n: int) -> FieldArrays:
         if section in ("cabin", "hvac", "pack_thermal", "warm_up") and getattr(base, section) is None:
             raise InvalidInputError(f"{key} can be varied only for a base vehicle with a [{section}] table")
         if key in VARIABLE_CHOICES:
-            out[key] = choice_codes(key, values, n)
+            out[key] = choice_codes(key, values, n, number=number)
             continue
         check_numbers(f"variation {key}", values, _declaration(key)["unit"])
         try:
@@ -558,7 +562,7 @@ def _checked_fields(base: Vehicle, variations: dict, n: int) -> FieldArrays:
             i = int(np.argmax(bad))
             allowed = describe_range(meta["gt"], meta["ge"], meta["lt"], meta["le"], meta["unit"])
             why = f" ({meta['reason']})" if meta.get("reason") else ""
-            raise InvalidInputError(f"{key} = {arr[i]:g} (variant {i}) is out of range; allowed: {allowed}{why}")
+            raise InvalidInputError(f"{key} = {arr[i]:g} (variant {number(i)}) is out of range; allowed: {allowed}{why}")
         out[key] = arr
     if "ambient.temperature_k" in out:
         # the density in effect follows a varied temperature as vehicle.params.air_density_kg_per_m3 has it
@@ -572,7 +576,7 @@ def _checked_fields(base: Vehicle, variations: dict, n: int) -> FieldArrays:
     elif "ambient.air_density_kg_per_m3" in out:
         out["ambient.density_given"] = np.ones(n)  # a density given is held, as in a vehicle file
     fields = FieldArrays.of([base]).with_variations(out, n)
-    _check_thermal_rules(base, fields)
+    _check_thermal_rules(base, fields, number)
     if "motor.efficiency_scale" in out:
         check_efficiency_scale(out["motor.efficiency_scale"], base.motor.peak_efficiency)
     if "battery.initial_soc" in out:
@@ -580,7 +584,7 @@ def _checked_fields(base: Vehicle, variations: dict, n: int) -> FieldArrays:
     return fields
 
 
-def choice_codes(key: str, values, n: int) -> np.ndarray:
+def choice_codes(key: str, values, n: int, number=lambda i: i) -> np.ndarray:
     """A choice variation as the numbers of its choices (names or numbers given)."""
     choices = VARIABLE_CHOICES[key]
     raw = np.broadcast_to(np.asarray(values, dtype=object), (n,))
@@ -593,11 +597,11 @@ def choice_codes(key: str, values, n: int) -> np.ndarray:
             codes[i] = float(v)
         else:
             allowed = ", ".join(f"{c!r} ({k})" for k, c in enumerate(choices))
-            raise InvalidInputError(f"{key} = {v!r} (variant {i}) is not known; allowed: {allowed}")
+            raise InvalidInputError(f"{key} = {v!r} (variant {number(i)}) is not known; allowed: {allowed}")
     return codes
 
 
-def _check_thermal_rules(base: Vehicle, fields: FieldArrays) -> None:
+def _check_thermal_rules(base: Vehicle, fields: FieldArrays, number=lambda i: i) -> None:
     """The rules between thermal fields that variations can break (vehicle.params's own checks)."""
     if base.pack_thermal is not None:
         zero, full = fields["pack_thermal.charge_zero_temperature_k"], fields["pack_thermal.charge_full_temperature_k"]
@@ -605,5 +609,5 @@ def _check_thermal_rules(base: Vehicle, fields: FieldArrays) -> None:
         if bad.any():
             i = int(np.argmax(bad))
             raise InvalidInputError(f"pack_thermal.charge_zero_temperature_k = {np.broadcast_to(zero, (fields.n,))[i]:g} K "
-                                    f"(variant {i}) must be below pack_thermal.charge_full_temperature_k = "
+                                    f"(variant {number(i)}) must be below pack_thermal.charge_full_temperature_k = "
                                     f"{np.broadcast_to(full, (fields.n,))[i]:g} K")

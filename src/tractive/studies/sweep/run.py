@@ -490,8 +490,9 @@ def sweep_spec_from_dict(data: dict, *, base_dir=".", where: str = "") -> SweepS
         _validate(spec, spec.kernel_variations(spec.design()), where, "pack_specific_energy_wh_per_kg (the mass "
                   "with the pack's change)")
     if grid is not None:
-        for key, values in grid:  # each axis alone: the message then names the value, not a variant
-            _validate(spec, {key: np.asarray(values)}, where, f"grid.{key}")
+        for k, (key, values) in enumerate(grid):  # each axis alone: the message names the value's first variant
+            _validate(spec, {key: np.asarray(values)}, where, f"grid.{key}",
+                      variant_step=math.prod(len(v) for _, v in grid[k + 1:]))
     else:
         design = spec.design()
         _validate(spec, {k: design[k].to_numpy() for k in design.columns}, where, "monte_carlo")
@@ -502,17 +503,21 @@ def sweep_spec_from_dict(data: dict, *, base_dir=".", where: str = "") -> SweepS
 _VALIDATE_SLICE = 65_536
 
 
-def _validate(spec: SweepSpec, variations: dict, where: str, label: str) -> None:
+def _validate(spec: SweepSpec, variations: dict, where: str, label: str, variant_step: int = 1) -> None:
     """Check every value against its range, in slices, so that the check's parameter matrix stays
-    small (``n x pack.N_PARAMS`` floats at once, 51 columns: 2 GB at 5,000,000 variants)."""
+    small (``n x pack.N_PARAMS`` floats at once, 51 columns: 2 GB at 5,000,000 variants).
+
+    Value ``i`` is variant ``i * variant_step`` of the sweep: 1 for the whole design, the product of
+    the later axes' lengths for one axis of a grid (its value ``i`` first appears in that variant)."""
     n = max(np.size(v) for v in variations.values())
     for start in range(0, n, _VALIDATE_SLICE):
         stop = min(n, start + _VALIDATE_SLICE)
         part = {k: (np.asarray(v)[start:stop] if np.size(v) > 1 else v) for k, v in variations.items()}
         try:
-            pack.validate_variations(spec.vehicle, part, stop - start)
+            pack.validate_variations(spec.vehicle, part, stop - start, first_variant=start * variant_step,
+                                     variant_step=variant_step)
         except InvalidInputError as exc:
-            message = re.sub(r"\(variant (\d+)\)", lambda m: f"(variant {int(m.group(1)) + start})", str(exc))
+            message = str(exc)
             normal = label == "monte_carlo" and any(d.kind == "normal" for _, d in spec.monte_carlo.parameters)
             hint = " (a normal distribution is unbounded: try truncated_normal)" if normal else ""
             raise _fail(where, f"{label}: {message}{hint}") from None
@@ -677,18 +682,10 @@ def _compute_chunk(vehicle, cycles, variations: dict, start: int, on_limit: str)
     """Rows of one chunk (variant numbers from ``start``): variant, cycle, parameters, summaries."""
     from tractive.chain.batch import BATCH_COLUMNS, simulate_batch
 
-    import re
-
-    from tractive.errors import InfeasibleDemandError
-
-    try:
-        table = simulate_batch(vehicle, list(cycles), variations, on_limit=on_limit,
-                               chunk_size=max(1, max(np.size(v) for v in variations.values())),
-                               limit_advice='. Set on_limit = "continue" in the spec to run such variants at the '
-                                            "achievable speed (their rows say so)").table  # the spec's key
-    except InfeasibleDemandError as exc:  # number the variant within the sweep, not within the chunk
-        message = re.sub(r"^variant (\d+) on", lambda m: f"variant {int(m.group(1)) + start} on", str(exc))
-        raise InfeasibleDemandError(message) from None
+    table = simulate_batch(vehicle, list(cycles), variations, on_limit=on_limit, first_variant=start,  # numbered in the sweep
+                           chunk_size=max(1, max(np.size(v) for v in variations.values())),
+                           limit_advice='. Set on_limit = "continue" in the spec to run such variants at the '
+                                        "achievable speed (their rows say so)").table  # the spec's key
     table["variant"] = table["variant"].to_numpy() + start
     cols = ["variant", "cycle", *variations, *(c for c in BATCH_COLUMNS if c in table.columns and c not in variations)]
     return table[cols]
