@@ -490,8 +490,9 @@ def sweep_spec_from_dict(data: dict, *, base_dir=".", where: str = "") -> SweepS
         _validate(spec, spec.kernel_variations(spec.design()), where, "pack_specific_energy_wh_per_kg (the mass "
                   "with the pack's change)")
     if grid is not None:
-        for key, values in grid:  # each axis alone: the message then names the value, not a variant
-            _validate(spec, {key: np.asarray(values)}, where, f"grid.{key}")
+        for k, (key, values) in enumerate(grid):  # each axis alone: the message names the value's first variant
+            _validate(spec, {key: np.asarray(values)}, where, f"grid.{key}",
+                      variant_step=math.prod(len(v) for _, v in grid[k + 1:]))
     else:
         design = spec.design()
         _validate(spec, {k: design[k].to_numpy() for k in design.columns}, where, "monte_carlo")
@@ -502,17 +503,21 @@ def sweep_spec_from_dict(data: dict, *, base_dir=".", where: str = "") -> SweepS
 _VALIDATE_SLICE = 65_536
 
 
-def _validate(spec: SweepSpec, variations: dict, where: str, label: str) -> None:
+def _validate(spec: SweepSpec, variations: dict, where: str, label: str, variant_step: int = 1) -> None:
     """Check every value against its range, in slices, so that the check's parameter matrix stays
-    small (``n x pack.N_PARAMS`` floats at once, 51 columns: 2 GB at 5,000,000 variants)."""
+    small (``n x pack.N_PARAMS`` floats at once, 51 columns: 2 GB at 5,000,000 variants).
+
+    Value ``i`` is variant ``i * variant_step`` of the sweep: 1 for the whole design, the product of
+    the later axes' lengths for one axis of a grid (its value ``i`` first appears in that variant)."""
     n = max(np.size(v) for v in variations.values())
     for start in range(0, n, _VALIDATE_SLICE):
         stop = min(n, start + _VALIDATE_SLICE)
         part = {k: (np.asarray(v)[start:stop] if np.size(v) > 1 else v) for k, v in variations.items()}
         try:
-            pack.validate_variations(spec.vehicle, part, stop - start)
+            pack.validate_variations(spec.vehicle, part, stop - start, first_variant=start * variant_step,
+                                     variant_step=variant_step)
         except InvalidInputError as exc:
-            message = re.sub(r"\(variant (\d+)\)", lambda m: f"(variant {int(m.group(1)) + start})", str(exc))
+            message = str(exc)
             normal = label == "monte_carlo" and any(d.kind == "normal" for _, d in spec.monte_carlo.parameters)
             hint = " (a normal distribution is unbounded: try truncated_normal)" if normal else ""
             raise _fail(where, f"{label}: {message}{hint}") from None
@@ -677,18 +682,10 @@ def _compute_chunk(vehicle, cycles, variations: dict, start: int, on_limit: str)
     """Rows of one chunk (variant numbers from ``start``): variant, cycle, parameters, summaries."""
     from tractive.chain.batch import BATCH_COLUMNS, simulate_batch
 
-    import re
-
-    from tractive.errors import InfeasibleDemandError
-
-    try:
-        table = simulate_batch(vehicle, list(cycles), variations, on_limit=on_limit,
-                               chunk_size=max(1, max(np.size(v) for v in variations.values())),
-                               limit_advice='. Set on_limit = "continue" in the spec to run such variants at the '
-                                            "achievable speed (their rows say so)").table  # the spec's key
-    except InfeasibleDemandError as exc:  # number the variant within the sweep, not within the chunk
-        message = re.sub(r"^variant (\d+) on", lambda m: f"variant {int(m.group(1)) + start} on", str(exc))
-        raise InfeasibleDemandError(message) from None
+    table = simulate_batch(vehicle, list(cycles), variations, on_limit=on_limit, first_variant=start,  # numbered in the sweep
+                           chunk_size=max(1, max(np.size(v) for v in variations.values())),
+                           limit_advice='. Set on_limit = "continue" in the spec to run such variants at the '
+                                        "achievable speed (their rows say so)").table  # the spec's key
     table["variant"] = table["variant"].to_numpy() + start
     cols = ["variant", "cycle", *variations, *(c for c in BATCH_COLUMNS if c in table.columns and c not in variations)]
     return table[cols]
@@ -904,6 +901,56 @@ def _security(security, distributed):
                                 require_encryption=bool(security.get("require_encryption", bool(files))))
 
 
+def _probe_scheduler(address: str, security=None) -> None:
+    """Connect to ``address`` once and take its dask handshake, all within a deadline.
+
+    ``distributed.Client`` bounds the connection by its timeout but not the handshake after it, so
+    a server that accepts the connection and does not answer as a dask scheduler (a web server on
+    that port) would hang it, or make it read a garbage frame length (a ``MemoryError``)."""
+    import asyncio
+    import threading
+
+    from distributed.comm import connect
+    from distributed.security import Security
+
+    args = (security or Security()).get_connection_args("client")
+    outcome: list = []
+
+    async def probe() -> None:
+        comm = await connect(address, timeout=f"{SCHEDULER_TIMEOUT_S:g}s", **args)
+        await comm.close()
+
+    def run() -> None:
+        try:
+            asyncio.run(asyncio.wait_for(probe(), 2 * SCHEDULER_TIMEOUT_S))
+            outcome.append(None)
+        except BaseException as exc:  # noqa: BLE001 - reported below, in the caller's thread
+            outcome.append(exc)
+
+    thread = threading.Thread(target=run, name="tractive-scheduler-probe", daemon=True)
+    thread.start()
+    thread.join(2 * SCHEDULER_TIMEOUT_S + 2.0)
+    exc = outcome[0] if outcome else TimeoutError()
+    if exc is None:
+        return
+    from distributed.comm.core import CommClosedError
+
+    if isinstance(exc, CommClosedError):  # an OSError: it accepted, then hung up
+        raise InvalidInputError(f"the dask scheduler {describe_path(address)} accepted the connection and closed it "
+                                "without a dask handshake; is a dask scheduler listening at that address (and not "
+                                "another service)?") from None
+    if isinstance(exc, (TimeoutError, asyncio.TimeoutError)):  # an OSError too: before it
+        raise InvalidInputError(f"the dask scheduler {describe_path(address)} accepted the connection but gave no dask "
+                                f"handshake within {2 * SCHEDULER_TIMEOUT_S:g} s; is a dask scheduler listening at "
+                                "that address (and not another service)?") from None
+    if isinstance(exc, OSError):  # nothing listens, the host is unknown, TLS refused
+        raise InvalidInputError(_one_line(f"cannot connect to the dask scheduler {describe_path(address)} within "
+                                          f"{SCHEDULER_TIMEOUT_S:g} s: {exc or type(exc).__name__}")) from None
+    raise InvalidInputError(_one_line(f"the dask scheduler {describe_path(address)} did not answer as a dask scheduler "
+                                      f"({type(exc).__name__}: {exc}); is a dask scheduler listening at that address "
+                                      "(and not another service)?")) from None
+
+
 def _dask_client(scheduler, security=None):
     try:
         import distributed
@@ -921,6 +968,7 @@ def _dask_client(scheduler, security=None):
             raise InvalidInputError(f"scheduler {describe_value(scheduler)} uses TLS: give the certificates "
                                     "(--tls-ca-file, --tls-cert, --tls-key; security= in Python) or set them in "
                                     "dask's configuration (distributed.comm.tls)")
+        _probe_scheduler(scheduler, sec)
         try:
             return distributed.Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s", **({"security": sec} if sec is not None else {})), True
         except (OSError, TimeoutError) as exc:
