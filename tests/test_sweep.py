@@ -94,6 +94,7 @@ def test_step_ranges_and_relative_paths(tmp_path):
     (lambda t: t.replace("[120, 160, 200]", "[120, true]"), "capacity_ah[1] must be a finite number"),
     (lambda t: t.replace("stop = 2100", "stop = 1500"), "start and stop are equal"),
     (lambda t: t.replace("num = 4", "num = 0"), "num = 0 must be >= 1"),
+    (lambda t: t.replace("num = 4", "num = 1"), "num = 1 gives one value, but start (1500) and stop (2100) differ"),
     (lambda t: t.replace("num = 4", "num = 4, step = 1"), "must be a list or {start, stop, num}"),
     (lambda t: t.replace("num = 4", "step = -100"), "step -100 does not lead from 1500 to 2100"),
     (lambda t: t.replace("num = 4", "nums = 4"), "unknown key of grid.body.mass_kg 'nums'"),

@@ -323,6 +323,9 @@ def _grid_values(key: str, value, where: str, before: int = 1) -> tuple[float, .
             check_count(num)
             if num > 1 and stop == start:
                 raise _fail(where, f"{label}: start and stop are equal ({start:g}) with num = {num}")
+            if num == 1 and stop != start:  # linspace would give start alone: both ends are promised
+                raise _fail(where, f"{label}: num = 1 gives one value, but start ({start:g}) and stop ({stop:g}) "
+                                   "differ and a range holds both ends; give num >= 2, or one value as a list")
             with np.errstate(all="ignore"):  # an overflowing span gives inf, which the range check refuses
                 return tuple(float(x) for x in np.linspace(start, stop, num))
         step = _number(value["step"], f"{label}.step", where)
