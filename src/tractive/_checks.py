@@ -112,9 +112,11 @@ def describe_value(value: Any, limit: int = 80) -> str:
     """``repr(value)`` for a message: one line, at most ``limit`` characters, and never raising (an
     integer too long to convert to text, or a structure nested too deeply, is named by its type)."""
     try:
-        text = repr(value)
+        text = " ".join(repr(value).split())  # a table's repr spans lines
     except (ValueError, RecursionError):
         text = f"<{type(value).__name__} too large to show>"
+    except Exception:  # noqa: BLE001 - a repr that fails: a message must not
+        text = f"<{type(value).__name__}>"
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

@@ -55,6 +55,7 @@ from typing import Any
 
 import numpy as np
 
+from tractive._checks import check_flag, describe_value
 from tractive.errors import InvalidInputError
 
 try:  # POSIX; elsewhere folders are not locked
@@ -62,7 +63,7 @@ try:  # POSIX; elsewhere folders are not locked
 except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
-__all__ = ["as_path", "check_flag", "describe_path", "prepare_output_dir", "atomic_write", "write_json", "jsonable", "output_set", "folder_lock",
+__all__ = ["as_path", "describe_path", "prepare_output_dir", "atomic_write", "write_json", "jsonable", "output_set", "folder_lock",
            "check_replaceable", "check_not_inputs", "check_report_file", "check_finite_table", "os_error",
            "special_file_kind"]
 
@@ -90,25 +91,7 @@ def as_path(value: Any, what: str = "path") -> Path:
         except TypeError:  # an os.PathLike whose __fspath__ gives bytes
             pass
     raise InvalidInputError(f"{what} must be a file path (a str or pathlib.Path), got {type(value).__name__}: "
-                            f"{_short(value)}")
-
-
-def _short(value: Any) -> str:
-    try:
-        text = repr(value)
-    except Exception:  # noqa: BLE001 - a message must never fail
-        text = f"<{type(value).__name__}>"
-    text = " ".join(text.split())
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def check_flag(name: str, value: Any) -> bool:
-    """``value`` as a bool after checking that it is ``True`` or ``False``: ``overwrite="no"`` must not
-    replace a user's file (a string is true to Python). The same check as
-    :func:`tractive._checks.check_flag`, which this layer cannot import."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise InvalidInputError(f"{name} must be True or False, got {_short(value)}")
-    return bool(value)
+                            f"{describe_value(value, 60)}")
 
 
 def os_error(exc: OSError, action: str, path) -> InvalidInputError:

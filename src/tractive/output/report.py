@@ -34,8 +34,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from tractive._checks import keyword_hints
-from tractive._files import as_path, atomic_write, check_flag
+from tractive._checks import check_flag, keyword_hints
+from tractive._files import as_path, atomic_write
 from tractive.errors import InvalidInputError
 from tractive.units import ZERO_CELSIUS_K
 

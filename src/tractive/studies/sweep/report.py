@@ -25,7 +25,8 @@ import pandas as pd
 
 from tractive.errors import InvalidInputError
 from tractive._checks import keyword_hints
-from tractive._files import as_path, atomic_write, check_flag, prepare_output_dir
+from tractive._checks import check_flag
+from tractive._files import as_path, atomic_write, prepare_output_dir
 from tractive.output.figures.common import figures as figure_factory
 from tractive.output.figures.common import save_png
 from tractive.studies.sweep.run import read_manifest, read_sweep_table

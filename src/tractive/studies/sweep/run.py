@@ -1042,7 +1042,8 @@ def run_sweep(spec: SweepSpec, out_dir, *, scheduler=None, progress: bool = True
         check_scheduler_address(scheduler)
     check_sweep_memory(spec.n_variants, len(spec.parameters), len(spec.cycles), spec.chunk_size,
                        workers if scheduler is None else 1)
-    from tractive._files import as_path, check_flag, folder_lock
+    from tractive._checks import check_flag
+    from tractive._files import as_path, folder_lock
 
     resume, overwrite, progress = (check_flag(k, v) for k, v in (("resume", resume), ("overwrite", overwrite),
                                                                   ("progress", progress)))
