@@ -329,13 +329,12 @@ def _is_file(value: str) -> bool:
 def _load_cycle_arg(value: str, repair: bool = False, grade_smoothing_m: float | None = None,
                     ambient_temperature_c: float | None = None):
 
-    from tractive.cycles.csv import DEFAULT_GRADE_SMOOTHING_M, read_cycle_csv, read_gpx, repair_note
+    from tractive.cycles.csv import (DEFAULT_GRADE_SMOOTHING_M, check_grade_smoothing, read_cycle_csv, read_gpx,
+                                     repair_note)
     from tractive.cycles.library import load_cycle
 
     if grade_smoothing_m is not None:  # checked for every cycle, not only for those with an elevation_m
-        from tractive._checks import check_scalar
-
-        check_scalar("grade_smoothing_m (--grade-smoothing-m)", grade_smoothing_m, "m", ge=0.0, le=100_000.0)
+        check_grade_smoothing(grade_smoothing_m, "grade_smoothing_m (--grade-smoothing-m)")
     smoothing = DEFAULT_GRADE_SMOOTHING_M if grade_smoothing_m is None else grade_smoothing_m
     if value.lower().endswith(".gpx"):
         cycle = read_gpx(value, repair=repair, grade_smoothing_m=smoothing)

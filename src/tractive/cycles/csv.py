@@ -74,6 +74,7 @@ __all__ = [
     "read_cycle_csv",
     "write_cycle_csv",
     "repair_note",
+    "check_grade_smoothing",
     "parse_cycle",
     "DEFAULT_MAX_GAP_S",
     "MeasuredRun",
@@ -765,8 +766,9 @@ def _check_input_file(p: Path, label: str) -> None:
         raise InvalidInputError(f"{label} is a {kind}, not a regular file")
 
 
-def _check_smoothing(grade_smoothing_m: Any) -> float:
-    return check_scalar("grade_smoothing_m", grade_smoothing_m, "m", ge=0.0, le=100_000.0)
+def check_grade_smoothing(grade_smoothing_m: Any, name: str = "grade_smoothing_m") -> float:
+    """``grade_smoothing_m`` as a float, refused outside 0 to 100 km of road (``name`` in the message)."""
+    return check_scalar(name, grade_smoothing_m, "m", ge=0.0, le=100_000.0)
 
 
 @keyword_hints
@@ -829,7 +831,7 @@ def read_cycle_csv(path: str | os.PathLike[str], name: str | None = None, *, rep
     label = f"cycle file '{p}'"
     repair = check_flag("repair", repair)
     _check_input_file(p, label)
-    smoothing = _check_smoothing(grade_smoothing_m)
+    smoothing = check_grade_smoothing(grade_smoothing_m)
     if name is None:
         name = p.stem
     if not repair:
@@ -1064,7 +1066,7 @@ def read_measured_csv(path: str | os.PathLike[str], current_sign: str = "dischar
         negative speed, a voltage not above 0, or an unknown ``current_sign``.
     """
     sign = check_current_sign(current_sign)
-    smoothing = _check_smoothing(grade_smoothing_m)
+    smoothing = check_grade_smoothing(grade_smoothing_m)
     repair = check_flag("repair", repair)
     p = as_path(path, "measured file")
     label = f"measured file '{printable(str(p))}'"
@@ -1184,7 +1186,7 @@ def read_gpx(path: str | os.PathLike[str], name: str | None = None, *, repair: b
     repair = check_flag("repair", repair)
     label = f"GPX file '{printable(str(p))}'"
     _check_input_file(p, label)
-    smoothing = _check_smoothing(grade_smoothing_m)
+    smoothing = check_grade_smoothing(grade_smoothing_m)
     try:
         import gpxpy
         import gpxpy.gpx
