@@ -106,3 +106,15 @@ def test_a_folder_that_is_no_path_is_one_line():
     for call in (folder_kind, read_result, read_range):
         with pytest.raises(InvalidInputError, match="folder must be a file path"):
             call(3)
+
+
+def test_the_columns_a_saved_run_must_hold_are_columns_of_a_run():
+    """RUN_COLUMNS is written out here (output cannot import the chain): every name must be a column of
+    what simulate() gives, with and without the thermal models, so that a saved run always reads back."""
+    from tractive.output.load import RUN_COLUMNS
+    from tractive.vehicle.params import with_thermal_defaults
+
+    bolt = tractive.load_vehicle("chevrolet_bolt_2017")
+    for vehicle in (bolt, with_thermal_defaults(bolt)[0]):
+        columns = set(tractive.simulate(vehicle, tractive.load_cycle("udds")).timeseries.columns)
+        assert set(RUN_COLUMNS) <= columns, sorted(set(RUN_COLUMNS) - columns)
