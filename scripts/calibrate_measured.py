@@ -37,7 +37,9 @@ import numpy as np
 
 from tractive._checks import key_numbers
 from tractive.cycles import read_measured_csv
-from tractive.studies.calibrate import DEFAULT_PARAMETERS, DEFAULT_WINDOW_S, PARAMETERS, calibrate, evaluate_run, format_report, sample_power_w, standstill_power_w
+from tractive.studies.calibrate import (DEFAULT_PARAMETERS, DEFAULT_WINDOW_S, UndeterminedParametersError, calibrate,
+                                       evaluate_run, format_report, resolve_parameters, sample_power_w,
+                                       standstill_power_w)
 from tractive.cycles import load_cycle
 from tractive.errors import InvalidInputError, TractiveError
 from tractive.vehicle.presets import load_vehicle
@@ -157,39 +159,28 @@ def braking_force_table(vehicle, run, *, band_n: float = 300.0, min_speed_m_per_
     return rows
 
 
-UNDETERMINED = "the measured runs cannot determine "
-
-
-def parameter_keys(names) -> list[str]:
-    """Full vehicle keys of the parameter names or aliases ``names``, unknown names left as given."""
-    aliases = {p.alias: k for k, p in PARAMETERS.items()}
-    return [aliases.get(n.strip().lower(), n.strip()) for n in names]
-
-
 def calibrate_holding(runs, base, params, window_s: float, names, priors=None):
     """Calibrate; a parameter the runs cannot determine is held at the base's value, and said so.
 
     ``calibrate`` refuses a parameter that has no effect on the battery energy of the runs (at the
-    base values or at the fitted ones), naming it: a fold of the leave-one-out without UDDS, for
-    example, has no braking to a stop and so cannot determine the fade speed. That parameter is
-    taken out of the fitted ones (so held at the base vehicle's value) and the fit repeated; the
-    report's notes say so, as ``tractive calibrate`` reports the thermal parameters it holds. Any
-    other refusal, or one that would leave nothing to fit, is raised.
+    base values or at the fitted ones) with an :class:`UndeterminedParametersError` that holds its
+    key: a fold of the leave-one-out without UDDS, for example, has no braking to a stop and so
+    cannot determine the fade speed. That parameter is taken out of the fitted ones (so held at the
+    base vehicle's value) and the fit repeated; the report's notes say so, as ``tractive calibrate``
+    reports the thermal parameters it holds. Any other refusal, or one that would leave nothing to
+    fit, is raised.
     """
-    keys = parameter_keys(params)
+    keys = list(resolve_parameters(params))
     held: list[str] = []
     while True:
         try:
             cal = calibrate(runs, base, parameters=keys, window_s=window_s,
                             priors=None if priors is None else
-                            {k: v for k, v in priors.items() if parameter_keys([k])[0] in keys})
+                            {k: v for k, v in priors.items() if resolve_parameters([k])[0] in keys})
             break
-        except InvalidInputError as exc:
-            text = str(exc)
-            if not text.startswith(UNDETERMINED):
-                raise
-            dead = text[len(UNDETERMINED):].split(" (", 1)[0].split(", ")
-            if not set(dead) <= set(keys) or set(dead) == set(keys):
+        except UndeterminedParametersError as exc:
+            dead = exc.parameters
+            if set(dead) == set(keys):
                 raise
             keys = [k for k in keys if k not in dead]
             held += dead

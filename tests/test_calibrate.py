@@ -18,7 +18,7 @@ import pytest
 
 from tractive.cycles import MeasuredRun, read_measured_csv
 from tractive.cli.studies import calibrate_cli
-from tractive.studies.calibrate import DEFAULT_PARAMETERS, PARAMETERS, calibrate, evaluate_run, format_report, road_load_form, sample_power_w
+from tractive.studies.calibrate import DEFAULT_PARAMETERS, PARAMETERS, UndeterminedParametersError, calibrate, evaluate_run, format_report, road_load_form, sample_power_w
 from tractive.cycles import DriveCycle, load_cycle
 from tractive.errors import InvalidInputError
 from tractive.vehicle.presets import load_vehicle
@@ -195,8 +195,12 @@ def test_constant_speed_runs_cannot_determine_the_mass(true_vehicle):
     msg = str(exc.value)
     assert "body.mass_kg" in msg and "no acceleration" in msg and "add such a run" in msg.lower()
     # the default set also needs braking for the regeneration share
-    with pytest.raises(InvalidInputError, match=r"body\.mass_kg, regen\.max_fraction"):
+    with pytest.raises(UndeterminedParametersError, match=r"body\.mass_kg, regen\.max_fraction") as exc:
         calibrate(runs, true_vehicle)
+    # the keys are on the error as data (a caller holds them and fits again without reading the text)
+    assert exc.value.parameters == ("body.mass_kg", "regen.max_fraction", "regen.max_deceleration_m_per_s2",
+                                    "regen.fade_speed_m_per_s")
+    assert isinstance(exc.value, InvalidInputError)
     # without mass and regeneration share the same runs do determine the road load
     cal = calibrate(runs, true_vehicle.replace(**{"road_load.a_n": 150.0}), parameters=["a", "c"])
     assert cal.report["parameters"]["road_load.a_n"]["value"] == pytest.approx(180.0, rel=0.05)

@@ -105,6 +105,8 @@ __all__ = [
     "MEASURED_VOLTAGE_FACTORS",
     "check_run_fits_pack",
     "check_window",
+    "UndeterminedParametersError",
+    "resolve_parameters",
 ]
 
 #: Length of the energy windows of the residual [s].
@@ -237,7 +239,22 @@ DEFAULT_PARAMETERS = ("road_load.a_n", "road_load.c_n_per_m2_per_s2", "body.mass
                       "regen.max_deceleration_m_per_s2", "regen.fade_speed_m_per_s", "auxiliary.power_w")
 
 
-def _resolve_parameters(parameters) -> tuple[str, ...]:
+class UndeterminedParametersError(InvalidInputError):
+    """The runs cannot determine some fitted parameters: each has no effect on their battery energy.
+
+    ``parameters`` holds their keys (in the documented order), so that a caller can hold them at the
+    base's values and fit again without reading the message.
+    """
+
+    def __init__(self, message: str, parameters: Sequence[str]) -> None:
+        super().__init__(message)
+        self.parameters = tuple(parameters)
+
+
+def resolve_parameters(parameters) -> tuple[str, ...]:
+    """Keys of :data:`PARAMETERS` from keys or aliases (a sequence, or one string separated by commas or
+    spaces), in the documented order; ``None``: :data:`DEFAULT_PARAMETERS`. An unknown or repeated
+    name is an :class:`InvalidInputError` naming it."""
     if parameters is None:
         return DEFAULT_PARAMETERS
     if isinstance(parameters, str):
@@ -277,7 +294,7 @@ def _resolve_priors(priors, keys: tuple[str, ...]) -> tuple[list[str], list[floa
         raise InvalidInputError(f"priors must be a mapping of parameter to relative sigma, got {type(priors).__name__}")
     out_keys, out_sigmas = [], []
     for name, sigma in priors.items():
-        key = _resolve_parameters([name])[0]
+        key = resolve_parameters([name])[0]
         if key not in keys:
             raise InvalidInputError(f"prior on {name}: not among the fitted parameters ({', '.join(keys)})")
         if key in out_keys:
@@ -682,9 +699,10 @@ def _check_identifiable(keys, jac, scale, signal_norm, when: str) -> float:
     if dead:
         reasons = "; ".join(f"{k} ({PARAMETERS[k].description}) has no effect on the battery energy of these runs"
                             f"{_why_no_effect(k)}: it needs {PARAMETERS[k].determined_by}" for k in dead)
-        raise InvalidInputError(
+        raise UndeterminedParametersError(
             f"the measured runs cannot determine {', '.join(dead)} ({when}): {reasons}. Add such a run, or leave "
-            f"{'it' if len(dead) == 1 else 'them'} out of the fitted parameters (held at the base vehicle's value)")
+            f"{'it' if len(dead) == 1 else 'them'} out of the fitted parameters (held at the base vehicle's value)",
+            dead)
     if len(keys) == 1:
         return 1.0
     eig, vec = np.linalg.eigh(normal)
@@ -830,7 +848,7 @@ def calibrate(runs: MeasuredRun | Iterable[MeasuredRun], base: Vehicle, *, param
     if dup:
         raise InvalidInputError(f"measured runs must have distinct names; repeated: {', '.join(dup)}")
     window_s = check_window(runs, window_s)
-    keys = _resolve_parameters(parameters)
+    keys = resolve_parameters(parameters)
     base_rl = road_load_form(base)
     for r in runs:
         check_run_fits_pack(r, base_rl)
@@ -1282,7 +1300,7 @@ def fit_hvac(runs, base: Vehicle, *, parameters=None, window_s: float = DEFAULT_
         raise InvalidInputError("the HVAC fit needs a base vehicle with [cabin] and [hvac] tables")
     window_s = check_window(runs, window_s)
     auto = parameters is None
-    keys = DEFAULT_HVAC_PARAMETERS if auto else _resolve_parameters(parameters)
+    keys = DEFAULT_HVAC_PARAMETERS if auto else resolve_parameters(parameters)
     wrong = [k for k in keys if k.partition(".")[0] not in ("cabin", "hvac")]
     if wrong:
         raise InvalidInputError(f"the HVAC fit fits cabin and HVAC parameters only, not {', '.join(wrong)}")
