@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tractive._checks import as_finite_array, check_flag, check_numbers, keyword_hints, suggest
+from tractive._checks import as_finite_array, check_flag, check_numbers, is_integer_number, keyword_hints, suggest
 from tractive.errors import InvalidInputError
 
 
@@ -81,3 +81,10 @@ def test_a_type_error_from_inside_the_function_is_left_alone():
 def test_suggest_takes_any_key():
     assert suggest("body.mass", ["body.mass_kg", "x"]) == " (did you mean 'body.mass_kg'?)"
     assert suggest(3, ["body.mass_kg"]) == "" and suggest("a", [3, "b"]) == ""
+
+
+@pytest.mark.parametrize("value, expected", [(3, True), (np.int64(3), True), (0, True), (True, False), (np.bool_(True), False),
+                                             (3.0, False), (np.float64(3.0), False), ("3", False), (None, False)])
+def test_is_integer_number_takes_integers_only(value, expected):
+    # a count or a variant number: a bool or a whole float is not one (True was variant 1, 3.0 a chunk)
+    assert is_integer_number(value) is expected

@@ -194,11 +194,14 @@ def check_table(name: str, value: Any, meta: dict) -> tuple:
     return tuple(tuple(float(x) for x in row) for row in arr)
 
 
+def is_integer_number(value: Any) -> bool:
+    """Whether ``value`` is a Python or numpy integer (not a bool, not a float that happens to be whole)."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
 def check_integer(name: str, value: Any, meta: dict) -> int:
     """Check a whole-number field."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) and not (
-        isinstance(value, float) and value.is_integer()
-    ):
+    if not is_integer_number(value) and not (isinstance(value, float) and value.is_integer()):
         raise InvalidInputError(f"{name} must be a whole number, got {describe_value(value)}")
     v = int(value)
     if (meta["ge"] is not None and v < meta["ge"]) or (meta["le"] is not None and v > meta["le"]):

@@ -17,7 +17,7 @@ from tractive.chain import kernel as engine
 from tractive.chain import pack
 from tractive.cycles.cycle import DriveCycle
 from tractive.errors import InfeasibleDemandError, InvalidInputError
-from tractive._checks import check_flag, check_memory, describe_value, keyword_hints
+from tractive._checks import check_flag, check_memory, describe_value, is_integer_number, keyword_hints
 from tractive._progress import Progress
 from tractive.chain.simulate import (BYTES_PER_SAMPLE, ON_LIMIT_ADVICE, check_limit_advice, check_run_arguments,
                                      raise_for_kernel_problems, simulation_result)
@@ -128,10 +128,10 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
     for c in cycle_list:
         check_run_arguments(c, on_limit)
     check_limit_advice(limit_advice)
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+    if not is_integer_number(chunk_size) or chunk_size < 1:
         raise InvalidInputError(f"chunk_size must be a whole number >= 1, got {chunk_size!r}")
     chunk_size = int(chunk_size)
-    if isinstance(first_variant, bool) or not isinstance(first_variant, (int, np.integer)) or first_variant < 0:
+    if not is_integer_number(first_variant) or first_variant < 0:
         raise InvalidInputError(f"first_variant must be a whole number >= 0, got {first_variant!r}")
     check_flag("progress", progress)
     if isinstance(vehicles, Vehicle):
@@ -156,13 +156,13 @@ def simulate_batch(vehicles, cycles, variations: dict | None = None, *, on_limit
         base, n = None, len(vehicle_list)
     check_memory(min(n, chunk_size), _BYTES_PER_VARIANT, f"a chunk of {min(n, chunk_size):,} variants",
                  "use a smaller chunk_size")
-    if isinstance(series_for, (int, np.integer)) and not isinstance(series_for, bool):
+    if is_integer_number(series_for):
         series_for = (series_for,)  # one variant
     try:
         wanted = list(series_for)
     except TypeError:
         wanted = None
-    if wanted is None or any(isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)) for i in wanted):
+    if wanted is None or not all(is_integer_number(i) for i in wanted):
         # a float (0.5 was variant 0) or a string ("1") is no variant number
         raise InvalidInputError(f"series_for must be variant numbers (whole numbers), got {series_for!r:.80}")
     series_for = sorted(set(int(i) for i in wanted))

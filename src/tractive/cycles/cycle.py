@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from tractive._checks import as_finite_array, check_memory, check_numbers, check_scalar, keyword_hints
+from tractive._checks import as_finite_array, check_memory, check_numbers, check_scalar, is_integer_number, keyword_hints
 from tractive.errors import InvalidInputError
 from tractive.units import M_PER_S_PER_KMH
 
@@ -299,7 +299,7 @@ class DriveCycle:
         For a cycle that starts and ends at rest the result has exactly ``n`` times the distance
         and duration.
         """
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        if not is_integer_number(n):
             raise InvalidInputError(f"repeat count n must be a whole number >= 1, got {n!r}")
         check_scalar("repeat count n", n, ge=1)
         check_memory(int(n) * self.n_samples, _BYTES_PER_SAMPLE, f"cycle '{self.name}' repeated {int(n):,} times "
