@@ -95,3 +95,14 @@ def test_loss_model_needs_its_copper_coefficient():
     with pytest.raises(InvalidInputError, match="iron_loss_w_per_rad_per_s"):
         MotorSpec(type="loss_model", max_power_w=1e5, max_torque_n_m=300.0, max_speed_rad_per_s=1400.0,
               copper_loss_w_per_n2_m2=0.1, iron_loss_w_per_rad_per_s=-1.0)
+
+
+def test_constant_efficiency_is_bounded_as_a_drive_over_a_cycle():
+    spec = dict(type="constant_efficiency", max_power_w=1e5, max_torque_n_m=300.0, max_speed_rad_per_s=1400.0)
+    assert Motor(**spec, efficiency=0.9).efficiency == 0.9
+    assert Motor(**spec, efficiency=1.0).efficiency == 1.0
+    # 0.3 (or 0.009, 90 % read as a percentage of a percent) is no car's drive over a cycle: refused, saying why
+    for bad in (0.5, 0.3, 0.009):
+        with pytest.raises(InvalidInputError, match=r"motor\.efficiency = .* out of range; allowed: > 0\.5 and <= 1 "
+                                                    r"\(a constant efficiency stands for the motor over a whole"):
+            Motor(**spec, efficiency=bad)

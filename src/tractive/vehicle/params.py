@@ -98,12 +98,18 @@ CHARGER_EFFICIENCY_REASON = ("a charger delivering less than half the power it d
 #: (inverter) and the PTC heater: the same bound as the chargers'. Each turns well over nine tenths
 #: of its input into its output (gears 95-99 %, inverters 90-99.5 %, a resistive heater's heat about
 #: all of its power); a value such as 1e-9, or a percentage read wrongly, is a mistake. (A motor's own
-#: efficiency map may hold low values at the edges of its range, and is not bounded so.)
+#: efficiency map may hold low values at the edges of its range, and is not bounded so; a constant motor efficiency
+#: stands for the drive over a cycle and is.)
 MIN_PART_EFFICIENCY = 0.5
 #: Why, as said in the message of such an efficiency outside (0.5, 1].
 PART_EFFICIENCY_REASON = ("a gear, inverter or resistive heater that turned more than half of its input into heat "
                           "would be no part of a car; gears convert 95-99 %, inverters 90-99.5 %, a PTC heater "
                           "about all of its power into heat")
+#: Why a constant motor efficiency is bounded as the parts are: it stands for the drive over a whole cycle.
+CONSTANT_MOTOR_EFFICIENCY_REASON = ("a constant efficiency stands for the motor over a whole drive cycle, where the "
+                                    "drive units of cars average 80-95 %; one of 0.5 or less is a mistake (a percentage "
+                                    "read as a fraction?) or a motor map's edge, which a power_fraction_map or "
+                                    "speed_torque_map motor holds")
 
 
 # -- the rules between fields, written once: the objects below apply them to their values, the
@@ -372,7 +378,8 @@ class Motor(Validated):
                                                description="Peak shaft power in regeneration (default: max_power_w)")
     max_regen_torque_n_m: float | None = quantity("N m", gt=0.0, le=2e4, default=None,
                                                   description="Peak shaft torque in regeneration (default: max_torque_n_m)")
-    efficiency: float | None = quantity("", gt=0.0, le=1.0, default=None, description="Constant efficiency (type constant_efficiency)")
+    efficiency: float | None = quantity("", gt=MIN_PART_EFFICIENCY, le=1.0, default=None, reason=CONSTANT_MOTOR_EFFICIENCY_REASON,
+                                        description="Constant efficiency (type constant_efficiency)")
     power_fraction: tuple | None = table("", ge=0.0, le=1.0, min_size=2, increasing=True, default=None,
                                          description="Breakpoints of |shaft power| / max_power_w (type power_fraction_map)")
     efficiency_by_power_fraction: tuple | None = table("", gt=0.0, le=1.0, min_size=2, default=None,
