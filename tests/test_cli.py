@@ -454,7 +454,7 @@ def test_a_cold_run_without_thermal_tables_says_so_and_thermal_adds_them(capsys)
     assert "note:" not in capsys.readouterr().err
 
 
-def test_set_on_validate_applies_to_measured_runs_only(capsys):
+def test_set_on_validate_applies_to_one_vehicle_only(capsys):
     runs = Path(__file__).resolve().parents[1] / "examples" / "measured"
     assert main(["validate", "--vehicle", "tesla_model_3_rwd_2022", "--measured", str(runs / "us06.csv"), "--json",
                  "--set", "body.mass_kg=2000"]) == 0
@@ -463,7 +463,7 @@ def test_set_on_validate_applies_to_measured_runs_only(capsys):
     base = json.loads(capsys.readouterr().out)
     assert heavy["runs"][0]["energy_simulated_j"] > base["runs"][0]["energy_simulated_j"]
     assert main(["validate", "--set", "body.mass_kg=2000"]) == 2
-    assert "--set applies to measured runs only" in capsys.readouterr().err
+    assert "--set changes one vehicle: give it with --vehicle PRESET" in capsys.readouterr().err
     assert main(["validate", "--set", "body.mass_kg=1900", "--window", "5"]) == 2
     assert "--window, --set apply to measured runs only: give them with" in capsys.readouterr().err
 

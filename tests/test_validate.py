@@ -16,7 +16,7 @@ import pytest
 from tractive import InvalidInputError
 from tractive.vehicle.presets import list_presets
 from tractive.cli.studies import validate_cli
-from tractive.studies.epa import SPLITS, split_of, CHARGER_EFFICIENCY, CONSUMPTION_CYCLES, PROCEDURE_CYCLES, REPORT_FILES, charger_sensitivity, consumption_table, dc_to_ac_wh_per_km, epa_result_to_wh_per_km, error_statistics, kwh_per_100mi_to_wh_per_km, load_epa_reference, load_preset_references, mpge_to_wh_per_km, reference_points, run_validation, write_report
+from tractive.studies.epa import SPLITS, split_of, CHARGER_EFFICIENCY, CONSUMPTION_CYCLES, PROCEDURE_CYCLES, REPORT_FILES, charger_sensitivity, consumption_table, dc_to_ac_wh_per_km, epa_result_to_wh_per_km, error_statistics, kwh_per_100mi_to_wh_per_km, load_epa_reference, load_preset_references, mpge_to_wh_per_km, reference_points, run_validation, validate_preset, write_report
 
 REFERENCE = resources.files("tractive") / "data" / "reference"
 FIRST_COLUMNS = ["preset", "cycle", "predicted_dc_wh_per_km", "predicted_ac_wh_per_km", "reference_ac_wh_per_km",
@@ -179,6 +179,51 @@ def test_run_validation_has_a_row_per_mapped_preset_and_cycle(validation):
                                rtol=1e-12)
     # plausibility, not a target: every prediction within a factor of 2 of its reference
     assert (validation["error_pct"].abs() < 50).all()
+
+
+def test_validate_preset_is_the_validation_of_that_preset(validation):
+    name = "kia_ev6_long_range_rwd_2022"
+    one = validate_preset(name)
+    pd.testing.assert_frame_equal(one, validation[validation["preset"] == name].reset_index(drop=True))
+    # a change moves the prediction as simulate says: the same cycles with 1 kW more auxiliary load
+    import tractive
+
+    changed = tractive.load_vehicle(name).replace(**{"auxiliary.power_w": 1000.0})
+    more = validate_preset(name, changed)
+    for row, base in zip(more.itertuples(), one.itertuples()):
+        dc = tractive.simulate(changed, tractive.load_cycle(row.cycle)).summary["consumption_wh_per_km"]
+        assert row.predicted_dc_wh_per_km == pytest.approx(dc, rel=1e-12)
+        assert row.predicted_dc_wh_per_km > base.predicted_dc_wh_per_km
+        assert row.reference_ac_wh_per_km == base.reference_ac_wh_per_km
+
+
+def test_validate_preset_refuses_what_has_no_reference():
+    with pytest.raises(InvalidInputError, match=r"'bmw_i3_60ah_2014' has no EPA reference; the \d+ presets with one: audi"):
+        validate_preset("bmw_i3_60ah_2014")
+    with pytest.raises(InvalidInputError, match=r"'kia_ev6_long_range_rwd' is not a preset.*did you mean"):
+        validate_preset("kia_ev6_long_range_rwd")
+    with pytest.raises(InvalidInputError, match="vehicle must be a tractive Vehicle"):
+        validate_preset("kia_ev6_long_range_rwd_2022", "kia")
+
+
+def test_validate_one_preset_on_the_command_line(capsys, tmp_path):
+    from tractive.cli.main import main
+
+    assert main(["validate", "--vehicle", "kia_ev6_long_range_rwd_2022", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["cycle"] for r in rows] == ["udds", "hwfet"] and all(math.isfinite(r["error_pct"]) for r in rows)
+    assert main(["validate", "--vehicle", "kia_ev6_long_range_rwd_2022", "--set", "auxiliary.power_w=1000"]) == 0
+    text = capsys.readouterr().out
+    assert "(changed by --set) against the EPA 2022 test car list" in text and "udds" in text
+    for args, message in ((["--vehicle", "bmw_i3_60ah_2014"], "has no EPA reference"),
+                          (["--vehicle", str(tmp_path / "car.toml")], "a vehicle file has no EPA reference"),
+                          (["--vehicle", "kia_ev6_long_range_rwd_2022", "--out", str(tmp_path / "x")],
+                           "--out: not with --vehicle alone"),
+                          (["--out", str(tmp_path / "y"), "--set", "auxiliary.power_w=1"], "--set changes one vehicle")):
+        assert main(["validate", *args]) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1, err
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
 
 
 def test_error_statistics_and_charger_sensitivity(validation):

@@ -852,7 +852,8 @@ def _prior_args(items, no_prior: bool = False) -> dict | None:
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for the report: validation.csv/.json/.png and consumption.csv, or with --measured "
                    "measured_validation.csv/.json/.png.")
-@click.option("--vehicle", default=None, help="With --measured: the vehicle to check (preset name or TOML file).")
+@click.option("--vehicle", default=None, help="With --measured: the vehicle to check (preset name or TOML file); alone: "
+                                             "a preset against its EPA reference (with --set: changed).")
 @click.option("--measured", "measured", multiple=True, type=click.Path(dir_okay=False),
               help="Measured run CSV (as for calibrate) to predict with --vehicle; repeat for more runs, or list them "
                    "after it (--measured trip*.csv).")
@@ -867,20 +868,41 @@ def _prior_args(items, no_prior: bool = False) -> dict | None:
 @click.option("--grade-smoothing-m", type=float, default=None, help="With --measured: " + _GRADE_SMOOTHING_HELP)
 @click.option("--ambient-temperature", "ambient_c", type=float, default=None,
               help="With --measured: ambient temperature [degC] of runs without an ambient_temperature_c column.")
-@click.option("--set", "settings", multiple=True, metavar="SECTION.KEY=VALUE", help="With --measured: " + _SET_HELP)
+@click.option("--set", "settings", multiple=True, metavar="SECTION.KEY=VALUE", help="With --vehicle: " + _SET_HELP)
 @click.option("--html", "html", type=click.Path(dir_okay=False), default=None,
               help="With --measured: " + _HTML_HELP)
 def validate_cmd(out, vehicle, measured, more_measured, current_sign, window_s, force, as_json, repair, grade_smoothing_m,
                  ambient_c, settings, html):
     """Run the presets that have reference figures (EPA 2022 test car list, shipped with the package)
-    against them, or, with --vehicle and --measured, predict measured runs with one vehicle and
-    report the errors."""
+    against them; with --vehicle PRESET, that one (--set: changed); with --vehicle and --measured,
+    predict measured runs with one vehicle and report the errors."""
     measured = _measured_args(measured, more_measured, required=False)
+    ctx = click.get_current_context()
+    given = [f"--{name.replace('_', '-')}" for name in ("out", "current_sign", "window_s", "repair", "grade_smoothing_m",
+                                                         "ambient_c", "settings", "html", "force")
+             if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
+    shown = [g.replace("--window-s", "--window").replace("--ambient-c", "--ambient-temperature")
+             .replace("--settings", "--set") for g in given]
+    if vehicle is not None and not measured:
+        # one preset against its EPA reference
+        from tractive.cli.studies import validate_preset_cli
+
+        wrong = [g for g in shown if g != "--set"]
+        if wrong:
+            raise InvalidInputError(f"{', '.join(wrong)}: not with --vehicle alone, which checks a preset against its "
+                                    "EPA reference and prints it (--json, --set); give --measured FILE.csv to check "
+                                    "the vehicle against measured runs")
+        if vehicle.lower().endswith(".toml") or os.path.sep in vehicle:
+            raise InvalidInputError(f"--vehicle {vehicle} without --measured: a vehicle file has no EPA reference "
+                                    "(--vehicle alone checks a preset against its own; change it with --set); give "
+                                    "--measured FILE.csv to check the file against measured runs")
+        changed = apply_settings(_load_vehicle_arg(vehicle), settings) if settings else None
+        _notice_compile()
+        validate_preset_cli(vehicle, changed, as_json)
+        return
     if measured or vehicle is not None:
         from tractive.cli.studies import validate_measured_cli
 
-        if not measured:
-            raise InvalidInputError("--vehicle checks a vehicle against measured runs: give them with --measured FILE.csv")
         if vehicle is None:
             raise InvalidInputError("give the vehicle to check against the measured runs (--vehicle PRESET or FILE.toml)")
         v = apply_settings(_load_vehicle_arg(vehicle), settings)
@@ -889,15 +911,14 @@ def validate_cmd(out, vehicle, measured, more_measured, current_sign, window_s, 
                               repair=repair, grade_smoothing_m=grade_smoothing_m, ambient_temperature_c=ambient_c,
                               html=html)
         return
-    ctx = click.get_current_context()
-    given = [f"--{name.replace('_', '-')}" for name in ("current_sign", "window_s", "repair", "grade_smoothing_m",
-                                                         "ambient_c", "settings", "html")
-             if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
-    if given:
-        shown = (", ".join(given).replace("--window-s", "--window").replace("--ambient-c", "--ambient-temperature")
-                 .replace("--settings", "--set"))
-        verb, them = ("apply", "them") if len(given) > 1 else ("applies", "it")
-        raise InvalidInputError(f"{shown} {verb} to measured runs only: give {them} with --vehicle and --measured FILE.csv")
+    measured_only = [g for g in shown if g not in ("--out", "--force")]
+    if measured_only == ["--set"]:
+        raise InvalidInputError("--set changes one vehicle: give it with --vehicle PRESET (the preset against its EPA "
+                                "reference) or with --vehicle and --measured FILE.csv")
+    if measured_only:
+        verb, them = ("apply", "them") if len(measured_only) > 1 else ("applies", "it")
+        raise InvalidInputError(f"{', '.join(measured_only)} {verb} to measured runs only: give {them} with --vehicle "
+                                "and --measured FILE.csv")
     from tractive.cli.studies import validate_cli
 
     validate_cli(out, force, as_json)

@@ -188,6 +188,23 @@ def _json_default(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
+def validate_preset_cli(preset: str, vehicle=None, as_json: bool = False) -> list[dict]:
+    """Body of ``tractive validate --vehicle PRESET``: the preset (or ``vehicle``, the preset
+    changed by ``--set``) against its EPA reference, printed as a table or, with ``as_json``, as a
+    JSON list of :func:`~tractive.studies.epa.validate_preset`'s rows; returns those rows."""
+    from tractive.studies.epa import format_preset_validation, validate_preset
+    from tractive.vehicle.presets import load_vehicle
+
+    frame = validate_preset(preset, vehicle)
+    rows = frame.to_dict(orient="records")
+    if as_json:
+        click.echo(json.dumps(jsonable(rows), indent=2))
+    else:
+        click.echo(format_preset_validation(frame, (vehicle or load_vehicle(preset)).name
+                                            + (" (changed by --set)" if vehicle is not None else "")))
+    return rows
+
+
 def validate_cli(out: str | None = None, force: bool = False, as_json: bool = False) -> dict:
     """Body of ``tractive validate``: run the validation, print it, write the report if ``out``.
 

@@ -41,9 +41,9 @@ import numpy as np
 import pandas as pd
 
 from tractive.errors import InvalidInputError
-from tractive._checks import check_scalar
+from tractive._checks import check_scalar, suggest
 from tractive.output.figures.validation import validation_figure_png
-from tractive.vehicle.params import CHARGER_EFFICIENCY_REASON, MIN_CHARGER_EFFICIENCY
+from tractive.vehicle.params import CHARGER_EFFICIENCY_REASON, MIN_CHARGER_EFFICIENCY, Vehicle
 
 __all__ = [
     "CHARGER_EFFICIENCY",
@@ -63,6 +63,8 @@ __all__ = [
     "reference_points",
     "consumption_table",
     "run_validation",
+    "validate_preset",
+    "format_preset_validation",
     "error_statistics",
     "charger_sensitivity",
     "write_report",
@@ -301,7 +303,7 @@ _VALIDATION_COLUMNS = [
 
 
 def run_validation(charger_efficiency: float = CHARGER_EFFICIENCY, *, _references: pd.DataFrame | None = None,
-                   _cache: dict | None = None) -> pd.DataFrame:
+                   _cache: dict | None = None, _vehicles: dict | None = None) -> pd.DataFrame:
     """Predicted against reference for every preset mapped in ``preset_references.csv``.
 
     One row per (preset, cycle) with, first, preset, cycle, predicted_dc_wh_per_km (battery
@@ -321,7 +323,7 @@ def run_validation(charger_efficiency: float = CHARGER_EFFICIENCY, *, _reference
     refs = reference_points() if _references is None else _references
     rows = []
     for ref in refs.to_dict(orient="records"):
-        vehicle = load_vehicle(ref["preset"])
+        vehicle = (_vehicles or {}).get(ref["preset"]) or load_vehicle(ref["preset"])
         dc = _simulate(vehicle, ref["cycle"], _cache)["consumption_wh_per_km"]
         ac = dc / eta
         epa_ac, epa_force = [], []
@@ -347,6 +349,48 @@ def run_validation(charger_efficiency: float = CHARGER_EFFICIENCY, *, _reference
             "charger_efficiency": eta,
         })
     return pd.DataFrame(rows, columns=_VALIDATION_COLUMNS)
+
+
+def validate_preset(preset: str, vehicle=None, charger_efficiency: float = CHARGER_EFFICIENCY) -> pd.DataFrame:
+    """One preset against its EPA reference: the rows of :func:`run_validation` for ``preset``.
+
+    ``vehicle``: the preset changed (``Vehicle.replace``, ``tractive validate --vehicle NAME --set
+    ...``) in its place, to see how a change moves the error; default the preset itself. A name
+    that is no preset, or a preset with no EPA reference, is an :class:`InvalidInputError` that
+    names the presets with one.
+    """
+    from tractive.vehicle.presets import list_presets
+
+    if not isinstance(preset, str):
+        raise InvalidInputError(f"preset must be a preset name, got {type(preset).__name__}")
+    if vehicle is not None and not isinstance(vehicle, Vehicle):
+        raise InvalidInputError(f"vehicle must be a tractive Vehicle, got {type(vehicle).__name__}")
+    refs = reference_points()
+    mine = refs[refs["preset"] == preset]
+    if mine.empty:
+        with_reference = sorted(set(refs["preset"]))
+        what = "has no EPA reference" if preset in list_presets() else "is not a preset"
+        raise InvalidInputError(f"'{preset}' {what}{suggest(preset, with_reference)}; the {len(with_reference)} presets "
+                                f"with one: {', '.join(with_reference)}")
+    return run_validation(charger_efficiency, _references=mine.reset_index(drop=True),
+                          _vehicles=None if vehicle is None else {preset: vehicle})
+
+
+def format_preset_validation(frame: pd.DataFrame, vehicle_name: str) -> str:
+    """A short text table of :func:`validate_preset`'s rows."""
+    first = frame.iloc[0]
+    lines = [f"{vehicle_name} against the EPA 2022 test car list ({first['epa_make']} {first['epa_model']}; "
+             f"{'held-out' if first['split'] == 'held_out' else 'development'} half of the validation)",
+             f"  {'cycle':<7} {'predicted Wh/km':>16} {'EPA Wh/km':>10} {'error %':>8} {'tests':>6}  (wall energy, "
+             f"charger efficiency {first['charger_efficiency']:g})"]
+    for row in frame.itertuples(index=False):
+        lines.append(f"  {row.cycle:<7} {row.predicted_ac_wh_per_km:>16.1f} {row.reference_ac_wh_per_km:>10.1f} "
+                     f"{row.error_pct:>+8.1f} {row.reference_n:>6d}")
+    for note in dict.fromkeys(x for x in frame["match_note"] if x):
+        lines.append(f"  note: {note}")
+    if first["flag"]:
+        lines.append(f"  flag: {first['flag']} (left out of the validation's statistics; docs/validation.md)")
+    return "\n".join(lines)
 
 
 def _stats(errors: np.ndarray, frame: pd.DataFrame) -> dict[str, Any]:
