@@ -524,15 +524,16 @@ MOTOR_TYPE_NAMES = {"pmsm": "permanent-magnet synchronous", "induction": "induct
                     "eesm": "separately (electrically) excited synchronous"}
 #: Reference unit of the no-load losses: the EPA's generic 150 kW electric drive unit.
 REFERENCE_POWER_W = 150e3
-#: Candidates for the scaling of the no-load losses with rated power, (exponent s, magnitude m):
-#: proportional to power (s = 1), to its square root, or those of the 150 kW unit whatever the power
-#: (s = 0); each at the coefficients above (m = 1) and at half of them.
-NOLOAD_SCALING = {"proportional": (1.0, 1.0), "square_root": (0.5, 1.0), "reference_unit": (0.0, 1.0),
-                  "proportional_half": (1.0, 0.5), "square_root_half": (0.5, 0.5), "reference_unit_half": (0.0, 0.5)}
+#: Candidates for the scaling of the no-load losses with rated power, (exponent s, magnitude m, per drive
+#: unit): proportional to power (s = 1), to its square root, or those of the 150 kW unit whatever the power
+#: (s = 0); each at the coefficients above (m = 1) and at half of them; for the car as one unit (False).
+NOLOAD_SCALING = {"proportional": (1.0, 1.0, False), "square_root": (0.5, 1.0, False),
+                  "reference_unit": (0.0, 1.0, False), "proportional_half": (1.0, 0.5, False),
+                  "square_root_half": (0.5, 0.5, False), "reference_unit_half": (0.0, 0.5, False)}
 #: The same candidates per drive unit (rule R-drive-units): a car with n drive units has n sets of no-load
 #: losses (each unit's rotor, bearings, gear mesh and inverter turn or idle whether it gives torque or not),
 #: each of a unit of P / n, ``P_nl = n x 150 kW x (P / (n x 150 kW))^s x m``; a car with one unit is as above.
-NOLOAD_SCALING.update({f"{k}_per_drive_unit": (*v, True) for k, v in list(NOLOAD_SCALING.items())})
+NOLOAD_SCALING.update({f"{k}_per_drive_unit": (s_exp, m, True) for k, (s_exp, m, _) in list(NOLOAD_SCALING.items())})
 NOLOAD_DEFAULT = "reference_unit_half"
 #: The inverter (rule R-inverter). ``lumped``: the map is of motor and inverter together (the constant c_0
 #: stands for the inverter) and motor.converter_efficiency = 1, whatever the semiconductor. The others split
@@ -592,8 +593,8 @@ def motor_loss_w(motor: str, power_w: float, speed_rad_s: float, torque_n_m: flo
     coast-down road load already holds. ``units``: the car's drive units, for a per-unit candidate
     (R-drive-units; the copper term is the same for any split of the torque between like units).
     """
-    s_exp, magnitude, *per_unit = NOLOAD_SCALING[NOLOAD_DEFAULT] if noload is None else noload
-    n = units if per_unit and per_unit[0] else 1
+    s_exp, magnitude, per_unit = NOLOAD_SCALING[NOLOAD_DEFAULT] if noload is None else noload
+    n = units if per_unit else 1
     if with_inverter is None:
         with_inverter = inverter_in_map()
     c = MOTOR_LOSS_COEFFICIENTS[motor]
@@ -1298,14 +1299,14 @@ def epa_readme_section(presets: list[Preset], epa: list[dict]) -> list[str]:
     for mt, c in MOTOR_LOSS_COEFFICIENTS.items():
         extra = ", ".join(f"{k} = {v:g}" for k, v in c.items() if k not in ("c_cu", "c_fe", "c_w", "c_0")) or "-"
         lines.append(f"| {MOTOR_TYPE_NAMES[mt]} | {c['c_cu']:g} | {c['c_fe']:g} | {c['c_w']:g} | {c['c_0']:g} | {extra} |")
-    s_exp, mag, *per_unit = NOLOAD_SCALING[NOLOAD_DEFAULT]
+    s_exp, mag, per_unit = NOLOAD_SCALING[NOLOAD_DEFAULT]
     lines += [
         "",
         "No-load losses: `P_nl = 150 kW x (P / 150 kW)^s x m`, or per drive unit (R-drive-units: n units of "
         "P / n each, `P_nl = n x 150 kW x (P / (n x 150 kW))^s x m`). Candidates (s, m): "
         + ", ".join(f"`{k}` ({v[0]:g}, {v[1]:g})" for k, v in NOLOAD_SCALING.items())
         + f". Chosen: `{NOLOAD_DEFAULT}` (s = {s_exp:g}, m = {mag:g}"
-        + (", per drive unit" if per_unit and per_unit[0] else "") + ").",
+        + (", per drive unit" if per_unit else "") + ").",
         "",
         "Braking candidates: " + "; ".join(
             f"`{k}`: share {v['max_fraction']:g}, fade {v['fade_speed_m_per_s']:.3g} m/s, blending "
