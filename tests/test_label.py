@@ -193,3 +193,24 @@ def test_flags_and_the_cache_are_checked():
         label_figures(bolt, performance=False, cache=[])
     with pytest.raises(TypeError, match=r"'charger_eff' \(did you mean 'charger_efficiency'\?\)"):
         label_figures(bolt, charger_eff=0.9)
+
+
+def test_the_label_runs_start_from_a_full_pack_whatever_the_files_start_soc():
+    # a vehicle file's initial_soc sets where its runs start; the label's tests start full. The
+    # label of the same car starting at 0.3 (or just above soc_min, where the WLTC empties the
+    # pack) is the label of the car starting at soc_max, checked against runs from soc_max
+    bolt = load_vehicle("chevrolet_bolt_2017")
+    b = bolt.battery
+    full = label_figures(bolt, performance=False)
+    for soc in (0.3, b.soc_min + 0.01):
+        low = label_figures(bolt.replace(**{"battery.initial_soc": soc}), performance=False)
+        for key in LABEL_KEYS[:9]:
+            assert low[key] == full[key], (soc, key)
+    paper = load_vehicle("mercedes_c_class_paper")  # its file starts at SOC 0.5
+    assert paper.battery.start_soc < paper.battery.soc_max
+    city = simulate(paper.replace(**{"battery.initial_soc": paper.battery.soc_max}), load_cycle("udds")).summary
+    label = label_figures(paper, performance=False)
+    usable_wh = paper.battery.usable_energy_j / 3600.0
+    assert label["city_chemical_wh_per_km"] == city["consumption_chemical_wh_per_km"]
+    assert label["us_label_range_city_mi"] == pytest.approx(
+        0.7 * usable_wh / city["consumption_chemical_wh_per_km"] / MILE_KM, rel=1e-12)

@@ -117,7 +117,8 @@ def label_figures(vehicle: Vehicle, *, charger_efficiency: float = CHARGER_EFFIC
     Parameters
     ----------
     vehicle
-        The vehicle, simulated unchanged from its full pack on UDDS, HWFET and WLTC class 3b.
+        The vehicle, simulated unchanged on UDDS, HWFET and WLTC class 3b, each from its full pack
+        (``battery.soc_max``, whatever its ``initial_soc``).
     charger_efficiency
         Wall-to-battery efficiency (0-1], default :data:`CHARGER_EFFICIENCY` (0.88).
     performance
@@ -140,11 +141,15 @@ def label_figures(vehicle: Vehicle, *, charger_efficiency: float = CHARGER_EFFIC
     check_flag("performance", performance)
     if cache is not None and not isinstance(cache, dict):
         raise InvalidInputError(f"cache must be a dict (or None), got {type(cache).__name__}")
+    b = vehicle.battery
+    # the label's tests start from a full pack, whatever SOC the vehicle file starts a run at (a
+    # file's initial_soc of 0.5 gave the consumption at half charge, and one near soc_min no label)
+    full = vehicle if b.start_soc == b.soc_max else vehicle.replace(**{"battery.initial_soc": b.soc_max})
     runs = {}
     for key, name in LABEL_CYCLES.items():
         try:
             # not "use on_limit='continue'": a label drives the whole trace
-            runs[key] = cycle_summary(vehicle, name, cache, limit_advice="; a label needs the trace followed throughout")
+            runs[key] = cycle_summary(full, name, cache, limit_advice="; a label needs the trace followed throughout")
         except InfeasibleDemandError as exc:
             raise InfeasibleDemandError(f"{vehicle.name} cannot drive {name} as the label test does: {exc}") from None
     dc = {k: s["consumption_wh_per_km"] for k, s in runs.items()}
