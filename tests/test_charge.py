@@ -192,8 +192,13 @@ def test_bad_charges():
     bolt = load_vehicle("chevrolet_bolt_2017")
     with pytest.raises(InvalidInputError, match="must be above --from 0.9"):
         charge(bolt, 0.9, 0.1, parse_charger("ac:11"))
-    with pytest.raises(InvalidInputError, match="outside the battery's SOC window 0.05 to 0.98"):
+    with pytest.raises(InvalidInputError, match=r"--from \(soc_from\) = 0.01 is out of range; allowed: 0.05 to 0.98 "
+                       r"\(the battery's SOC window"):
         charge(bolt, 0.01, 0.5, parse_charger("ac:11"))
+    # a target above 1 is told the window, not "0 to 1" (which then refused 1 as outside the window)
+    for high in (1.2, 1.0):
+        with pytest.raises(InvalidInputError, match=rf"--to \(soc_to\) = {high:g} is out of range; allowed: 0.05 to 0.98"):
+            charge(bolt, 0.1, high, parse_charger("ac:11"))
     with pytest.raises(InvalidInputError, match="soc_to"):
         charge(bolt, 0.1, "full", parse_charger("ac:11"))
     with pytest.raises(InvalidInputError, match="charger power"):
@@ -251,3 +256,46 @@ def test_default_voltage_limit_lets_a_full_pack_take_c_over_20():
 def test_a_keyword_typo_names_the_parameter():
     with pytest.raises(TypeError, match=r"'soc_form' \(did you mean 'soc_from'\?\)"):
         charge(load_vehicle("chevrolet_bolt_2017"), soc_form=0.1, soc_to=0.8, charger=parse_charger("dc:50"))
+
+
+def test_a_dc_power_curve_that_falls_to_zero_ends_the_charge_there():
+    # P = P_max (1 - soc) / (1 - 0.5) above 0.5 on a constant-EMF pack: the current falls to 0 at
+    # the curve's zero and the time to it diverges; a target at or past it was a divide-by-zero
+    # (exit 3, "out of the range of numbers"), one short of it charges
+    e, r = 400.0, 0.001
+    car = pack_vehicle({"emf_v": e, "internal_resistance_ohm": r},
+                       {"dc_power_curve_soc": [0.0, 0.5, 0.9], "dc_power_curve_fraction": [1.0, 1.0, 0.0],
+                        "max_dc_power_w": 100e3})
+    for target in (0.9, 0.95):
+        with pytest.raises(InvalidInputError, match=rf"SOC {target:g} is out of reach at dc:150: the vehicle's DC power "
+                           r"curve falls to 0 at SOC 0.9 .*allowed: --to below 0.9"):
+            charge(car, 0.1, target, parse_charger("dc:150"))
+    s = charge(car, 0.1, 0.85, parse_charger("dc:150")).summary
+    assert s["duration_s"] > charge(car, 0.1, 0.5, parse_charger("dc:150")).summary["duration_s"]
+    assert math.isfinite(s["duration_s"]) and abs(s["energy_balance_residual_j"]) < 1e-6 * s["grid_energy_j"]
+    gap = pack_vehicle({"emf_v": e, "internal_resistance_ohm": r},
+                       {"dc_power_curve_soc": [0.0, 0.3, 1.0], "dc_power_curve_fraction": [0.0, 1.0, 1.0],
+                        "max_dc_power_w": 100e3})
+    with pytest.raises(InvalidInputError, match="no current flows at SOC 0: the vehicle's DC power curve is 0 there"):
+        charge(gap, 0.0, 0.5, parse_charger("dc:150"))
+
+
+def test_a_dc_power_curve_without_a_dc_limit_is_refused_not_ignored():
+    # the curve is a fraction of the vehicle's DC power; with none (no max_dc_power_w, no
+    # battery.max_charge_power_w) it was a fraction of infinity: the charge ran at the station's
+    # full power throughout (12.8 min for 0.1 -> 0.9 where the curve halves the power from 0.5),
+    # and a fraction of 0 gave NaN (exit 3)
+    pack = {"emf_v": 400.0, "internal_resistance_ohm": 0.001}
+    curve = {"dc_power_curve_soc": [0.0, 0.5, 1.0], "dc_power_curve_fraction": [1.0, 1.0, 0.5]}
+    with pytest.raises(InvalidInputError, match=r"DC power curve .* is a fraction of the vehicle's DC power, and the "
+                       r"vehicle gives none; set charging.max_dc_power_w \(or battery.max_charge_power_w\)"):
+        charge(pack_vehicle(pack, curve), 0.1, 0.9, parse_charger("dc:150"))
+    # with a limit the curve holds: P(soc) = 150 kW (1 - (soc - 0.5)) above 0.5, against the closed form
+    # t = Q integral 1 / I dsoc, I = P / E with R -> 0 (R = 1e-9 ohm)
+    car = pack_vehicle({"emf_v": 400.0, "internal_resistance_ohm": 1e-9}, {**curve, "max_dc_power_w": 150e3})
+    t = charge(car, 0.5, 0.9, parse_charger("dc:150")).summary["duration_s"]
+    # integral of E / (P0 (1.5 - soc)) from 0.5 to 0.9 = E / P0 ln(1 / 0.6)
+    assert t == pytest.approx(Q * 400.0 / 150e3 * math.log(1.0 / 0.6), rel=1e-6)
+    # the default curve of a vehicle without a DC limit: the station's power throughout (documented)
+    bare = charge(pack_vehicle(pack), 0.1, 0.9, parse_charger("dc:150")).summary
+    assert bare["peak_terminal_power_w"] == pytest.approx(150e3) and bare["time_power_limited_s"] == bare["duration_s"]

@@ -19,7 +19,10 @@ the smallest of three limits, which makes the usual constant-current / constant-
   ``battery.max_charge_power_w``) times the power curve against SOC (``dc_power_curve_*`` of
   ``[charging]``; default: full power to SOC 0.5, then linearly to 0.5 of it at SOC 0.8 and 0.1 at
   SOC 1, the common shape: the peak between about 10 and 50 %, a marked taper above 80 %, see
-  docs/charging.md). Either way never above ``battery.max_charge_power_w``;
+  docs/charging.md). Either way never above ``battery.max_charge_power_w``. A vehicle without
+  either DC limit takes the station's power throughout; its own curve is refused (a fraction of no
+  limit would be ignored). A target at or past a SOC where the curve is 0 is refused (the current
+  falls to 0 there);
 - **current** (``'current'``): ``max_charge_current_a`` of ``[charging]`` (constant current);
 - **voltage** (``'voltage'``): the terminal voltage held at ``max_voltage_v``, ``I = (V_max - E) / R``,
   which falls as ``E`` rises (constant voltage). Default: the voltage at which a full pack takes
@@ -172,6 +175,11 @@ def _limits(vehicle: Vehicle, charger: Charger):
             "onboard_charger_efficiency": c.onboard_charger_efficiency,
             "ac_power_limit_w": ac}, ()
     vehicle_dc = c.max_dc_power_w if c.max_dc_power_w is not None else pack
+    if c.dc_power_curve_soc is not None and math.isinf(vehicle_dc):
+        # a fraction of no limit is no limit: the file's curve would be ignored (and a fraction of 0 made NaN)
+        raise InvalidInputError(f"{vehicle.name}: the DC power curve (charging.dc_power_curve_fraction) is a fraction of "
+                                "the vehicle's DC power, and the vehicle gives none; set charging.max_dc_power_w (or "
+                                "battery.max_charge_power_w)")
     curve_soc = c.dc_power_curve_soc if c.dc_power_curve_soc is not None else DEFAULT_DC_CURVE_SOC
     curve_frac = c.dc_power_curve_fraction if c.dc_power_curve_fraction is not None else DEFAULT_DC_CURVE_FRACTION
 
@@ -233,14 +241,12 @@ def charge(vehicle: Vehicle, soc_from: float, soc_to: float, charger: Charger) -
     if not isinstance(charger, Charger):
         raise InvalidInputError(f"charger must be a Charger (parse_charger('ac:11')), got {type(charger).__name__}")
     b = vehicle.battery
-    window = f"the battery's SOC window {b.soc_min:g} to {b.soc_max:g}"
-    s0 = check_scalar("--from (soc_from)", soc_from, "", ge=0.0, le=1.0)
-    s1 = check_scalar("--to (soc_to)", soc_to, "", ge=0.0, le=1.0)
+    window = "the battery's SOC window, battery.soc_min to battery.soc_max"
+    # the window is what is allowed (a --to of 1.2 was told "allowed: 0 to 1", and 1 then refused)
+    s0 = check_scalar("--from (soc_from)", soc_from, "", ge=b.soc_min, le=b.soc_max, reason=window)
+    s1 = check_scalar("--to (soc_to)", soc_to, "", ge=b.soc_min, le=b.soc_max, reason=window)
     if not s0 < s1:
         raise InvalidInputError(f"a charge goes up: --to {s1:g} must be above --from {s0:g}")
-    for flag, s in (("--from", s0), ("--to", s1)):
-        if not b.soc_min <= s <= b.soc_max:
-            raise InvalidInputError(f"{flag} {s:g} is outside {window}; allowed: {b.soc_min:g} to {b.soc_max:g}")
     c = charging_parameters(vehicle)
     i_term = b.capacity_ah / TERMINATION_HOURS
     v_max = c.max_voltage_v if c.max_voltage_v is not None else default_voltage_limit_v(vehicle)
@@ -264,6 +270,15 @@ def charge(vehicle: Vehicle, soc_from: float, soc_to: float, charger: Charger) -
         raise InvalidInputError(
             f"SOC {s1:g} is out of reach: at the voltage limit {v_max:.5g} V the current falls below C/{TERMINATION_HOURS:g} "
             f"({i_term:.3g} A) at SOC {reach:.4g}; allowed: --to up to {math.floor(reach * 1000) / 1000:g}")
+
+    stopped = np.flatnonzero(~(current > 0.0))
+    if stopped.size:  # a DC power curve at 0: the current falls to 0 there and the charge never gets past it
+        z = float(grid[stopped[0]])
+        if z <= s0:
+            raise InvalidInputError(f"no current flows at SOC {s0:g}: the vehicle's DC power curve is 0 there "
+                                    "(charging.dc_power_curve_fraction)")
+        raise InvalidInputError(f"SOC {s1:g} is out of reach at {charger.label}: the vehicle's DC power curve falls to 0 "
+                                f"at SOC {z:.6g} (charging.dc_power_curve_fraction); allowed: --to below {z:.6g}")
 
     q = b.capacity_ah * 3600.0  # [C]
     volt = emf + current * res
