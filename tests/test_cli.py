@@ -637,6 +637,40 @@ def test_charge_command(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["ledger"]["energy_balance_residual_j"] == pytest.approx(0.0, abs=1e-3)
 
 
+@pytest.mark.parametrize("command, name", [
+    (["performance"], "performance.json"),
+    (["charge", "--from", "0.1", "--to", "0.8", "--charger", "ac:11", "--no-figures"], "charge.json"),
+    (["range-temperature", "--temperatures", "22"], "range_temperature.csv"),
+])
+def test_a_result_file_is_never_written_over_the_vehicle_file_it_was_made_from(command, name, tmp_path, capsys):
+    # a vehicle file named as a result file, and --out its folder with --force: the result replaced
+    # the vehicle file (simulate and range refuse that; these did not)
+    from tractive.vehicle.presets import load_vehicle
+
+    text = load_vehicle("chevrolet_bolt_2017").to_toml()
+    vehicle = tmp_path / name
+    vehicle.write_text(text, encoding="utf-8")
+    assert main([command[0], "--vehicle", str(vehicle), *command[1:], "--out", str(tmp_path), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert "is one of the run's inputs" in err and err.count("\n") == 1
+    assert vehicle.read_text(encoding="utf-8") == text
+
+
+def test_range_temperature_refuses_an_existing_result_before_its_runs(tmp_path, capsys, monkeypatch):
+    import tractive.studies.range_temperature as rt
+
+    (tmp_path / "range_temperature.json").write_text("{}", encoding="utf-8")
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("the ranges were run before the output folder was checked")
+
+    monkeypatch.setattr(rt, "range_against_temperature", no_run)
+    assert main(["range-temperature", "--vehicle", "chevrolet_bolt_2017", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "already holds range_temperature.json" in err and err.count("\n") == 1
+    assert (tmp_path / "range_temperature.json").read_text(encoding="utf-8") == "{}"
+
+
 @pytest.mark.parametrize("args, fragment", [
     (["--from", "0.9", "--to", "0.1", "--charger", "ac:11"], "must be above --from 0.9"),
     (["--from", "0.1", "--to", "0.8", "--charger", "ac:0"], "> 0 kW"),

@@ -547,34 +547,38 @@ def range_cmd(vehicle_arg, cycle_arg, on_limit, out, force, as_json, repair, gra
 def range_temperature_cmd(vehicle_arg, cycle_arg, temperatures, preconditioned, on_limit, out, force, as_json,
                           settings):
     """Range against ambient temperature, HVAC on and off (thermal tables the vehicle lacks take their defaults)."""
-    from tractive._files import atomic_write, prepare_output_dir, write_json
+    from tractive._files import atomic_write, check_not_inputs, prepare_output_dir, write_json
     from tractive.studies.range_temperature import format_range_temperature, range_against_temperature
 
     import dataclasses
 
     from tractive.vehicle.params import with_thermal_defaults
 
+    names = ["range_temperature.csv", "range_temperature.json", "range_temperature.png"]
+    temps = _temperature_list(temperatures)
+    folder = None
+    if out:  # refused before the runs (an existing result was found only after all of them), and never an input
+        folder = prepare_output_dir(out, names, overwrite=force)
+        check_not_inputs([folder / n for n in names], [vehicle_arg, cycle_arg])
     # the thermal tables the vehicle lacks take their defaults first, so that --set can change them
     vehicle, added = with_thermal_defaults(_load_vehicle_arg(vehicle_arg))
     result = range_against_temperature(apply_settings(vehicle, settings), _load_cycle_arg(cycle_arg),
-                                       _temperature_list(temperatures), preconditioned=preconditioned, on_limit=on_limit)
+                                       temps, preconditioned=preconditioned, on_limit=on_limit)
     result = dataclasses.replace(result, defaulted=added)
     record = {"vehicle": result.vehicle.name, "cycle": result.cycle, "preconditioned": result.preconditioned,
               "thermal_tables_defaulted": list(result.defaulted), "reference": result.reference,
               "rows": result.table.to_dict(orient="records")}
-    if out:
+    if folder is not None:
         from tractive.output.figures.common import save_png
         from tractive.output.figures.thermal import range_temperature_figure
 
-        names = ["range_temperature.csv", "range_temperature.json", "range_temperature.png"]
-        folder = prepare_output_dir(out, names, overwrite=force)
         atomic_write(folder / names[0], lambda fh: result.table.to_csv(fh, index=False, float_format="%.6g"),
                      overwrite=force)
         write_json(record, folder / names[1], overwrite=force)
         save_png(range_temperature_figure(result.table, title=f"{result.vehicle.name} on repeated {result.cycle}"),
                  folder / names[2], force)
     if as_json:
-        click.echo(json.dumps(record, indent=2))
+        click.echo(_dumps(record))
         return
     click.echo(format_range_temperature(result))
     if out:
@@ -641,11 +645,13 @@ def _format_performance(s: dict) -> str:
 @_set_option
 def performance_cmd(vehicle_arg, grade_speed, out, force, as_json, settings):
     """Full-throttle figures: 0-100 km/h, 0-60 mph, 80-120 km/h, top speed, gradeability (see docs/performance.md)."""
-    from tractive._files import atomic_write, jsonable, prepare_output_dir, write_json
+    from tractive._files import atomic_write, check_not_inputs, jsonable, prepare_output_dir, write_json
     from tractive.chain.performance import run_performance
 
     names = ["performance.json", "performance_timeseries.csv"]
     folder = prepare_output_dir(out, names, overwrite=force) if out else None
+    if folder is not None:  # --force replaced a vehicle file of that name with the result
+        check_not_inputs([folder / n for n in names], [vehicle_arg])
     result = run_performance(apply_settings(_load_vehicle_arg(vehicle_arg), settings), grade_speed_kmh=grade_speed)
     if folder is not None:
         write_json(result.summary, folder / names[0], overwrite=force)
@@ -694,12 +700,14 @@ def label_cmd(vehicle_arg, charger_efficiency, as_json, settings):
 @_set_option
 def charge_cmd(vehicle_arg, soc_from, soc_to, charger_arg, out, force, no_figures, as_json, settings):
     """Charge from one SOC to another: time, energy from the grid, charger and battery losses (see docs/charging.md)."""
-    from tractive._files import jsonable, prepare_output_dir
+    from tractive._files import check_not_inputs, jsonable, prepare_output_dir
     from tractive.studies.charge import CHARGE_FILES, charge, format_charge, parse_charger, write_charge
 
     charger = parse_charger(charger_arg)
     if out:
-        prepare_output_dir(out, CHARGE_FILES if not no_figures else CHARGE_FILES[:3], overwrite=force)
+        names = CHARGE_FILES if not no_figures else CHARGE_FILES[:3]
+        folder = prepare_output_dir(out, names, overwrite=force)
+        check_not_inputs([folder / n for n in names], [vehicle_arg])  # --force replaced such a vehicle file
     result = charge(apply_settings(_load_vehicle_arg(vehicle_arg), settings), soc_from, soc_to, charger)
     written = write_charge(result, out, overwrite=force, figure=not no_figures) if out else []
     if as_json:
