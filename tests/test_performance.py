@@ -204,6 +204,39 @@ def test_top_speed_where_power_meets_road_load():
     assert s["acceleration_0_100_kmh_s"] is None
 
 
+def test_a_speed_just_below_top_speed_is_reached():
+    # torque-limited, no road load: t = m v / F. With the motor's top speed at 100.05 km/h the run
+    # ended at 0.999 of it, and 0-100 km/h was None, "cannot reach"
+    mass, torque, ratio, radius = 1500.0, 300.0, 9.0, 0.3
+    force = torque * ratio / radius
+    for top_kmh in (100.05, 120.01):
+        car = make_vehicle(mass=mass, torque=torque, ratio=ratio, radius=radius,
+                           speed_rpm=top_kmh * KMH * ratio / radius * 30.0 / math.pi)
+        s = run_performance(car).summary
+        assert s["top_speed_limit"] == "motor speed"
+        assert s["top_speed_kmh"] == pytest.approx(top_kmh, rel=1e-12)
+        assert s["acceleration_0_100_kmh_s"] == pytest.approx(mass * 100.0 * KMH / force, rel=1e-9)
+    assert s["acceleration_80_120_kmh_s"] == pytest.approx(mass * 40.0 * KMH / force, rel=1e-9)
+    # power-limited top speed at 100.05 km/h: constant power P against a drag C v^2 alone, after a
+    # torque-limited start; t(v) = m v_b / F + integral of m v / (P - C v^3) from v_b to v, whose
+    # integrand grows as 1 / (v_top - v) near the top (quadrature by scipy, to 1e-10)
+    from scipy.integrate import quad
+
+    power = 100e3
+    for top_kmh in (100.05, 100.0001):
+        v_top = top_kmh * KMH
+        c = power / v_top ** 3  # C v_top^3 = P
+        area = c / (0.5 * 1.225 * 0.3)
+        car = make_vehicle(mass=mass, torque=torque, ratio=ratio, radius=radius, power=power, cd=0.3, area=area)
+        assert top_speed(car) == (pytest.approx(v_top, rel=1e-9), "motor power")
+        v_b = power / force
+        f_drag = lambda v: c * v * v  # noqa: E731
+        exact = (quad(lambda v: mass / (force - f_drag(v)), 0.0, v_b)[0]
+                 + quad(lambda v: mass * v / (power - c * v ** 3), v_b, 100.0 * KMH, limit=200, epsrel=1e-10)[0])
+        t = run_performance(car).summary["acceleration_0_100_kmh_s"]
+        assert t is not None and t == pytest.approx(exact, rel=1e-3)  # was None; on the 0.01 m/s grid alone, 14 x
+
+
 @pytest.mark.parametrize("axle", ["all", "front", "rear"])
 def test_gradeability_from_standstill_is_grip_limited(axle):
     mu, cr, f, h, wb = 0.9, 0.01, 0.6, 0.5, 2.5

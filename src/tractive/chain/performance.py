@@ -39,7 +39,9 @@ which the vehicle can start.
 Outputs (:func:`run_performance`): 0-100 km/h, 0-60 mph (also with the one-foot rollout that US
 magazines subtract), 80-120 km/h, top speed and what sets it, gradeability at a speed and from
 standstill, the launch acceleration and the limit that holds it, the peak battery power and
-current and the lowest terminal voltage. A speed the vehicle cannot reach gives ``None``.
+current and the lowest terminal voltage. A speed the vehicle cannot reach (at or above its top
+speed) gives ``None``; the run goes to the motor's top speed, or to just below a top speed where
+the drive force meets the road load and on to any reported speed below it.
 """
 
 from __future__ import annotations
@@ -376,6 +378,23 @@ def acceleration_run(vehicle: Vehicle, end_speed_m_per_s: float, *, grade_rad: f
     return {"speed_m_per_s": v, "time_s": time, "distance_m": dist, "battery_energy_j": energy, **state}
 
 
+#: Ratio of the distances to top speed of the speeds added below a power-limited end of the run.
+_NEAR_TOP_RATIO = 1.05
+
+
+def _near_top_speeds(v_top: float, v_end: float) -> np.ndarray:
+    """Speeds in the last 1 m/s below ``v_end``, closer together towards ``v_top`` (their distances
+    to it a geometric series): where the drive force meets the road load, ``1 / acc`` grows as
+    ``1 / (v_top - v)``, which the 0.01 m/s grid would take too coarsely for a speed just below
+    top speed (a 0-100 km/h time 14 times too long with the top speed at 100.0001 km/h)."""
+    gap = v_top - v_end
+    if not gap > 0.0:
+        return np.empty(0)
+    n = int(math.ceil(math.log((gap + 1.0) / gap) / math.log(_NEAR_TOP_RATIO)))
+    speeds = v_top - gap * _NEAR_TOP_RATIO ** np.arange(1, n + 1)
+    return speeds[speeds > max(v_end - 1.0, 0.0)]
+
+
 def _time_at(run: dict, speed: float) -> float | None:
     v = run["speed_m_per_s"]
     if speed > v[-1] + 1e-12:
@@ -416,8 +435,15 @@ def run_performance(vehicle: Vehicle, *, grade_speed_kmh: float = 100.0, soc: fl
     marks = (60.0 * MPH_M_PER_S, 80.0 * M_PER_S_PER_KMH, 100.0 * M_PER_S_PER_KMH, 120.0 * M_PER_S_PER_KMH)
     run = None
     if v_top > 0.0:
-        # up to just below top speed: the time to top speed itself is unbounded
-        run = acceleration_run(vehicle, v_top * (1.0 - 1e-3), soc=s0, marks=marks)
+        # the motor's top speed is reached in a finite time; a top speed where the drive force meets
+        # the road load is not: up to just below it, and on to a reported speed between the two (a
+        # top speed of 100.05 km/h gave no 0-100 km/h time, as if the car could not reach it)
+        if top_limit == "motor speed":
+            end, near_top = v_top, ()
+        else:
+            end = max(v_top * (1.0 - 1e-3), *(x for x in marks if x < v_top))
+            near_top = _near_top_speeds(v_top, end)
+        run = acceleration_run(vehicle, end, soc=s0, marks=(*marks, *near_top))
     t = {k: (_time_at(run, x) if run is not None else None) for k, x in zip(("60mph", "80", "100", "120"), marks)}
     rollout = None
     if t["60mph"] is not None:
