@@ -623,6 +623,31 @@ def test_performance_command(tmp_path, capsys):
     assert "--grade-speed" in capsys.readouterr().err
 
 
+def test_a_gradeability_at_the_end_of_the_search_is_printed_as_a_bound(tmp_path, capsys):
+    # all-wheel drive on tyres of mu 2 starts up tan(a) = 2 - Cr (63 deg); the search ends at 60 deg,
+    # which was printed as the answer, 173.2 %
+    import math
+
+    from tractive.chain.performance import GRADE_SEARCH_LIMIT_DEG
+    from tractive.vehicle.presets import load_vehicle
+
+    grippy = load_vehicle("chevrolet_bolt_2017").replace(**{
+        "performance.tyre_friction_coefficient": 2.0, "performance.driven_axle": "all",
+        "motor.max_torque_n_m": 5000.0})
+    path = tmp_path / "grippy.toml"
+    grippy.write_toml(path)
+    assert main(["performance", "--vehicle", str(path), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["gradeability_standstill_deg"] == pytest.approx(GRADE_SEARCH_LIMIT_DEG)
+    assert GRADE_SEARCH_LIMIT_DEG < math.degrees(math.atan(2.0 - 0.02))  # tan(a) = mu - Cr, Cr below 0.02
+    assert main(["performance", "--vehicle", str(path)]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if "steepest start" in x)
+    assert "at least 173.2 % (60.0 deg), the steepest searched" in line
+    assert main(["performance", "--vehicle", "chevrolet_bolt_2017"]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if "steepest start" in x)
+    assert "at least" not in line and "37.2 % (20.4 deg)" in line
+
+
 def test_charge_command(tmp_path, capsys):
     out = tmp_path / "charge"
     args = ["charge", "--vehicle", "chevrolet_bolt_2017", "--from", "0.1", "--to", "0.8", "--charger", "dc:150"]

@@ -62,6 +62,7 @@ from tractive.vehicle.params import Performance, Vehicle
 
 __all__ = [
     "LIMITS",
+    "GRADE_SEARCH_LIMIT_DEG",
     "MPH_M_PER_S",
     "ROLLOUT_M",
     "PerformanceResult",
@@ -86,8 +87,9 @@ SPEED_STEP_M_PER_S = 0.01
 TIME_STEP_S = 0.05
 #: A speed just above standstill: where rolling resistance already acts [m/s].
 _CREEP_M_PER_S = 1e-9
-#: Steepest grade searched for the gradeability [rad] (about 173 %).
-_MAX_GRADE_RAD = math.radians(60.0)
+#: Steepest grade searched for the gradeability [deg] (about 173 %): a result of it means "at least".
+GRADE_SEARCH_LIMIT_DEG = 60.0
+_MAX_GRADE_RAD = math.radians(GRADE_SEARCH_LIMIT_DEG)
 _BISECTIONS = 60
 
 

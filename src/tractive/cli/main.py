@@ -610,8 +610,16 @@ def _temperature_list(text: str) -> list[float]:
 
 
 def _format_performance(s: dict) -> str:
+    from tractive.chain.performance import GRADE_SEARCH_LIMIT_DEG
+
     def f(x, fmt="{:.2f}"):
         return "-" if x is None else fmt.format(x)
+
+    def grade(key):  # the search's end is a bound, not the answer (a 200 % start was shown as 173.2 %)
+        deg = s[f"{key}_deg"]
+        text = f"{f(s[f'{key}_pct'], '{:.1f}')} % ({f(deg, '{:.1f}')} deg)"
+        return text if deg is None or deg < GRADE_SEARCH_LIMIT_DEG * (1.0 - 1e-9) else \
+            f"at least {text}, the steepest searched"
 
     perf = s["performance"]
     rows = [
@@ -620,9 +628,8 @@ def _format_performance(s: dict) -> str:
         ("0-100 km/h", f(s["acceleration_0_100_kmh_s"]), "s"),
         ("80-120 km/h", f(s["acceleration_80_120_kmh_s"]), "s"),
         ("top speed", f"{s['top_speed_kmh']:.1f} ({s['top_speed_limit']})", "km/h"),
-        ("steepest start", f"{f(s['gradeability_standstill_pct'], '{:.1f}')} % ({f(s['gradeability_standstill_deg'], '{:.1f}')} deg)", ""),
-        (f"steepest grade at {s['gradeability_speed_kmh']:g} km/h",
-         f"{f(s['gradeability_at_speed_pct'], '{:.1f}')} % ({f(s['gradeability_at_speed_deg'], '{:.1f}')} deg)", ""),
+        ("steepest start", grade("gradeability_standstill"), ""),
+        (f"steepest grade at {s['gradeability_speed_kmh']:g} km/h", grade("gradeability_at_speed"), ""),
         ("launch", f"{s['launch_acceleration_m_per_s2']:.2f} m/s^2, held by {s['launch_limit']}", ""),
         ("grip-limited up to", f"{s['traction_limited_until_kmh']:.0f}", "km/h"),
         ("battery: peak power / current / lowest voltage",
