@@ -299,3 +299,17 @@ def test_a_dc_power_curve_without_a_dc_limit_is_refused_not_ignored():
     # the default curve of a vehicle without a DC limit: the station's power throughout (documented)
     bare = charge(pack_vehicle(pack), 0.1, 0.9, parse_charger("dc:150")).summary
     assert bare["peak_terminal_power_w"] == pytest.approx(150e3) and bare["time_power_limited_s"] == bare["duration_s"]
+
+
+def test_the_report_says_what_of_the_vehicle_held_the_power():
+    from tractive.studies.charge import format_charge
+
+    def last(car, spec):
+        return format_charge(charge(car, 0.1, 0.8, parse_charger(spec))).splitlines()[-1]
+
+    bolt = load_vehicle("chevrolet_bolt_2017")  # [charging]: 7.2 kW on board, 55 kW DC
+    assert "55 kW, default power curve" in last(bolt, "dc:150") and "defaults" not in last(bolt, "dc:150")
+    assert "on-board charger 7.2 kW at 0.9" in last(bolt, "ac:11")
+    # no DC limit anywhere: the station's power throughout, which the report did not say
+    bare = pack_vehicle({"emf_v": 400.0, "internal_resistance_ohm": 0.01})
+    assert last(bare, "dc:150").endswith("none given: the station's power at every SOC (defaults: no [charging] table)")

@@ -377,6 +377,17 @@ def format_charge(result: ChargeResult) -> str:
         ("constant voltage from SOC", "-" if s["constant_voltage_from_soc"] is None
          else f"{s['constant_voltage_from_soc']:.3f} ({s['voltage_limit_v']:.1f} V)", ""),
     ]
+    # what held the power, so that a limit the vehicle file lacks is seen (a preset without any DC
+    # limit took 150 kW from 10 to 80 % and said nothing of it)
+    if s["charger_kind"] == "ac":
+        limit = (f"on-board charger {s['onboard_charger_power_w'] / 1e3:g} kW at "
+                 f"{s['onboard_charger_efficiency']:g}")
+    elif s["vehicle_max_dc_power_w"] is None:
+        limit = "none given: the station's power at every SOC"
+    else:
+        limit = f"{s['vehicle_max_dc_power_w'] / 1e3:g} kW, {s['dc_power_curve_source']} power curve"
+    rows.append(("vehicle's charging limit", limit + (" (defaults: no [charging] table)" if s["charging_defaults"]
+                                                      else ""), ""))
     return format_rows(rows)
 
 
