@@ -169,6 +169,10 @@ def test_published_labels_name_their_sources():
 def test_format_label(bolt_label):
     text = format_label(bolt_label)
     assert "MPGe" in text and "WLTP range" in text and "0-60 mph" in text
+    # the range's unit stands by its number (it was "216 (348 km) mi")
+    line = next(x for x in text.splitlines() if "US label range" in x)
+    assert line.split("US label range")[1].strip() == (f"{bolt_label['us_label_range_mi']:.0f} mi "
+                                                        f"({bolt_label['us_label_range_km']:.0f} km)")
 
 
 def test_docs_tables_are_current():

@@ -221,7 +221,7 @@ def format_label(label: dict) -> str:
          "kWh/100 mi"),
         ("US city / highway / combined, label", f"{label['us_city_mpge']:.0f} / {label['us_highway_mpge']:.0f} / "
          f"{label['us_combined_mpge']:.0f}", "MPGe"),
-        ("US label range", f"{label['us_label_range_mi']:.0f} ({label['us_label_range_km']:.0f} km)", "mi"),
+        ("US label range", f"{label['us_label_range_mi']:.0f} mi ({label['us_label_range_km']:.0f} km)", ""),
         ("WLTP combined", f"{label['wltp_combined_kwh_per_100km']:.1f}", "kWh/100 km"),
         ("WLTP range", f"{label['wltp_range_km']:.0f}", "km"),
         ("usable energy", f"{label['usable_energy_kwh']:.1f}", "kWh"),
