@@ -623,6 +623,31 @@ def test_performance_command(tmp_path, capsys):
     assert "--grade-speed" in capsys.readouterr().err
 
 
+def test_a_gradeability_at_the_end_of_the_search_is_printed_as_a_bound(tmp_path, capsys):
+    # all-wheel drive on tyres of mu 2 starts up tan(a) = 2 - Cr (63 deg); the search ends at 60 deg,
+    # which was printed as the answer, 173.2 %
+    import math
+
+    from tractive.chain.performance import GRADE_SEARCH_LIMIT_DEG
+    from tractive.vehicle.presets import load_vehicle
+
+    grippy = load_vehicle("chevrolet_bolt_2017").replace(**{
+        "performance.tyre_friction_coefficient": 2.0, "performance.driven_axle": "all",
+        "motor.max_torque_n_m": 5000.0})
+    path = tmp_path / "grippy.toml"
+    grippy.write_toml(path)
+    assert main(["performance", "--vehicle", str(path), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["gradeability_standstill_deg"] == pytest.approx(GRADE_SEARCH_LIMIT_DEG)
+    assert GRADE_SEARCH_LIMIT_DEG < math.degrees(math.atan(2.0 - 0.02))  # tan(a) = mu - Cr, Cr below 0.02
+    assert main(["performance", "--vehicle", str(path)]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if "steepest start" in x)
+    assert "at least 173.2 % (60.0 deg), the steepest searched" in line
+    assert main(["performance", "--vehicle", "chevrolet_bolt_2017"]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if "steepest start" in x)
+    assert "at least" not in line and "37.2 % (20.4 deg)" in line
+
+
 def test_charge_command(tmp_path, capsys):
     out = tmp_path / "charge"
     args = ["charge", "--vehicle", "chevrolet_bolt_2017", "--from", "0.1", "--to", "0.8", "--charger", "dc:150"]
@@ -635,6 +660,40 @@ def test_charge_command(tmp_path, capsys):
     assert main(args + ["--out", str(out)]) == 2  # refused without --force
     assert main(args + ["--json"]) == 0
     assert json.loads(capsys.readouterr().out)["ledger"]["energy_balance_residual_j"] == pytest.approx(0.0, abs=1e-3)
+
+
+@pytest.mark.parametrize("command, name", [
+    (["performance"], "performance.json"),
+    (["charge", "--from", "0.1", "--to", "0.8", "--charger", "ac:11", "--no-figures"], "charge.json"),
+    (["range-temperature", "--temperatures", "22"], "range_temperature.csv"),
+])
+def test_a_result_file_is_never_written_over_the_vehicle_file_it_was_made_from(command, name, tmp_path, capsys):
+    # a vehicle file named as a result file, and --out its folder with --force: the result replaced
+    # the vehicle file (simulate and range refuse that; these did not)
+    from tractive.vehicle.presets import load_vehicle
+
+    text = load_vehicle("chevrolet_bolt_2017").to_toml()
+    vehicle = tmp_path / name
+    vehicle.write_text(text, encoding="utf-8")
+    assert main([command[0], "--vehicle", str(vehicle), *command[1:], "--out", str(tmp_path), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert "is one of the run's inputs" in err and err.count("\n") == 1
+    assert vehicle.read_text(encoding="utf-8") == text
+
+
+def test_range_temperature_refuses_an_existing_result_before_its_runs(tmp_path, capsys, monkeypatch):
+    import tractive.studies.range_temperature as rt
+
+    (tmp_path / "range_temperature.json").write_text("{}", encoding="utf-8")
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("the ranges were run before the output folder was checked")
+
+    monkeypatch.setattr(rt, "range_against_temperature", no_run)
+    assert main(["range-temperature", "--vehicle", "chevrolet_bolt_2017", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "already holds range_temperature.json" in err and err.count("\n") == 1
+    assert (tmp_path / "range_temperature.json").read_text(encoding="utf-8") == "{}"
 
 
 @pytest.mark.parametrize("args, fragment", [
