@@ -218,3 +218,22 @@ def test_the_label_runs_start_from_a_full_pack_whatever_the_files_start_soc():
     assert label["city_chemical_wh_per_km"] == city["consumption_chemical_wh_per_km"]
     assert label["us_label_range_city_mi"] == pytest.approx(
         0.7 * usable_wh / city["consumption_chemical_wh_per_km"] / MILE_KM, rel=1e-12)
+
+
+def test_label_runs_with_the_climate_control_off():
+    """The two-cycle tests run without heating or A/C: a vehicle's [hvac] is left out of them."""
+    import tractive
+    from tractive.studies.range_temperature import without_hvac
+    from tractive.vehicle.params import with_thermal_defaults
+
+    cold = with_thermal_defaults(tractive.load_vehicle("chevrolet_bolt_2017"))[0].replace(
+        **{"ambient.temperature_k": 273.15})
+    assert cold.hvac is not None
+    with_table = label_figures(cold, performance=False)
+    floating = label_figures(without_hvac(cold), performance=False)
+    for key in ("us_combined_mpge", "us_label_range_mi", "wltp_combined_wh_per_km"):
+        assert with_table[key] == floating[key], key
+    # what the HVAC would have added at 0 degC: the cabin heated through every cycle
+    udds = tractive.simulate(cold, tractive.load_cycle("udds"))
+    assert udds.summary["hvac_energy_j"] > 0.0
+    assert udds.summary["consumption_wh_per_km"] > with_table["city_dc_wh_per_km"] * 1.05

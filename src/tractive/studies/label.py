@@ -64,6 +64,7 @@ from tractive.errors import InfeasibleDemandError, InvalidInputError
 from tractive.studies.epa import (CHARGER_EFFICIENCY, KM_PER_MILE, WH_PER_GALLON_GASOLINE_EQUIVALENT, cycle_summary,
                                   load_preset_references, reference_points)
 from tractive.studies.epa import check_charger_efficiency
+from tractive.studies.range_temperature import without_hvac
 from tractive.vehicle.params import Vehicle
 from tractive.output.text import format_rows
 
@@ -117,8 +118,9 @@ def label_figures(vehicle: Vehicle, *, charger_efficiency: float = CHARGER_EFFIC
     Parameters
     ----------
     vehicle
-        The vehicle, simulated unchanged on UDDS, HWFET and WLTC class 3b, each from its full pack
-        (``battery.soc_max``, whatever its ``initial_soc``).
+        The vehicle, simulated on UDDS, HWFET and WLTC class 3b, each from its full pack
+        (``battery.soc_max``, whatever its ``initial_soc``) and with the climate control off (its
+        ``[hvac]`` left out, the cabin floating: the tests run so), at its own ambient temperature.
     charger_efficiency
         Wall-to-battery efficiency (0-1], default :data:`CHARGER_EFFICIENCY` (0.88).
     performance
@@ -145,6 +147,10 @@ def label_figures(vehicle: Vehicle, *, charger_efficiency: float = CHARGER_EFFIC
     # the label's tests start from a full pack, whatever SOC the vehicle file starts a run at (a
     # file's initial_soc of 0.5 gave the consumption at half charge, and one near soc_min no label)
     full = vehicle if b.start_soc == b.soc_max else vehicle.replace(**{"battery.initial_soc": b.soc_max})
+    if full.hvac is not None:
+        # the two-cycle tests run with the climate control off (the 0.7 derating stands for it): a
+        # vehicle's [hvac] would heat or cool its cabin through them and raise every figure
+        full = without_hvac(full)
     runs = {}
     for key, name in LABEL_CYCLES.items():
         try:
