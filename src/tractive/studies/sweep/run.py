@@ -508,7 +508,7 @@ _VALIDATE_SLICE = 65_536
 
 def _validate(spec: SweepSpec, variations: dict, where: str, label: str, variant_step: int = 1) -> None:
     """Check every value against its range, in slices, so that the check's parameter matrix stays
-    small (``n x pack.N_PARAMS`` floats at once, 51 columns: 2 GB at 5,000,000 variants).
+    small (``n x pack.N_PARAMS`` floats at once, 103 columns: 4.1 GB at 5,000,000 variants).
 
     Value ``i`` is variant ``i * variant_step`` of the sweep: 1 for the whole design, the product of
     the later axes' lengths for one axis of a grid (its value ``i`` first appears in that variant)."""
