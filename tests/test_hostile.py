@@ -373,7 +373,7 @@ def no_hang():
 
 
 @pytest.mark.parametrize("kind", ["named pipe", "device"])
-def test_inputs_that_are_pipes_or_devices_are_refused_without_reading(tmp_path, capsys, no_hang, kind):
+def test_outside_inputs_that_are_pipes_or_devices_are_refused_without_reading(tmp_path, capsys, no_hang, kind):
     def special(name):
         if kind == "device":  # a link to one, with the suffix the command expects
             (tmp_path / name).symlink_to("/dev/null")
