@@ -145,3 +145,17 @@ def test_the_cycle_table_of_the_docs_is_what_tractive_cycles_prints():
     expected = [(r.name, f"{r.duration_s:.0f}", f"{r.distance_m / 1e3:.3f}", f"{r.max_speed_m_per_s * 3.6:.1f}")
                 for r in cycle_table().itertuples()]
     assert rows == expected
+
+
+def test_every_member_the_api_reference_names_exists():
+    """mkdocstrings leaves out a listed member that is not there without a warning, even with --strict."""
+    import importlib
+
+    text = (ROOT / "docs" / "api.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"^::: (\S+)\n((?:    .*\n)*)", text, flags=re.M)
+    assert blocks
+    for module_name, options in blocks:
+        module = importlib.import_module(module_name)
+        m = re.search(r"members: \[(.*)\]", options)
+        for name in (n.strip() for n in m.group(1).split(",")) if m else ():
+            assert hasattr(module, name), f"docs/api.md lists {module_name}.{name}, which does not exist"
