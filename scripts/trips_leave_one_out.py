@@ -7,13 +7,14 @@ Development-time only (the trips are not shipped and no test reads them)::
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --hold road_load.c_n_per_m2_per_s2
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --set cabin.solar_load_w=500
     PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --no-prior
+    PYTHONPATH=src .venv/bin/python scripts/trips_leave_one_out.py --also road_load.b_n_per_m_per_s
 
 For each trip: ``calibrate`` on the other trips with the base preset and every default (what
 ``tractive calibrate --measured ... --base bmw_i3_60ah_2014`` does), then ``simulate`` the trip from
 time, speed, altitude and ambient temperature only with ``on_limit='continue'`` (what ``tractive
 simulate --vehicle fitted.toml --cycle TRIP.csv --on-limit continue`` does), and print the error of
 the trip's battery energy. ``--hold KEY`` leaves a default parameter out of the fit (held at the
-base's value) and ``--set KEY=VALUE`` changes the base (given the thermal tables it lacks at their
+base's value), ``--also KEY`` fits one more, ``--window S`` sets calibrate's energy window and ``--set KEY=VALUE`` changes the base (given the thermal tables it lacks at their
 defaults first), ``--prior KEY=SIGMA`` replaces calibrate's default prior (C within 5 % of the base's
 value; ``tractive calibrate --prior``) and ``--no-prior`` fits without any:
 what-ifs, not the judged command.
@@ -30,7 +31,8 @@ import numpy as np
 from tractive._checks import key_numbers
 from tractive.chain.simulate import simulate
 from tractive.cycles.csv import read_cycle_csv, read_measured_csv
-from tractive.studies.calibrate import DEFAULT_PARAMETERS, DEFAULT_THERMAL_PARAMETERS, calibrate
+from tractive.studies.calibrate import (DEFAULT_PARAMETERS, DEFAULT_THERMAL_PARAMETERS, DEFAULT_WINDOW_S, calibrate,
+                                       resolve_parameters)
 from tractive.errors import InvalidInputError, TractiveError
 from tractive.vehicle.params import with_thermal_defaults
 from tractive.vehicle.presets import load_vehicle
@@ -51,6 +53,10 @@ def main(argv=None) -> int:
     parser.add_argument("--prior", action="append", default=[], metavar="KEY=SIGMA",
                         help="a prior around the base's value, SIGMA a fraction of it (repeatable; given, "
                              "they replace calibrate's default)")
+    parser.add_argument("--also", action="append", default=[], metavar="KEY",
+                        help="a parameter to fit besides the defaults (repeatable)")
+    parser.add_argument("--window", type=float, default=DEFAULT_WINDOW_S, metavar="S",
+                        help="calibrate's energy window [s] (default: %(default)s)")
     parser.add_argument("--no-prior", action="store_true",
                         help="fit without any prior (the default is calibrate's: C within 5 %%)")
     args = parser.parse_args(argv)
@@ -75,18 +81,19 @@ def leave_one_out(args) -> int:
         changes = key_numbers(args.settings, "--set", "cabin.solar_load_w=500")
         base = with_thermal_defaults(base)[0].replace(**changes)
     parameters = None
-    if args.hold:
+    if args.hold or args.also:
         every = (*DEFAULT_PARAMETERS, *DEFAULT_THERMAL_PARAMETERS)
         unknown = sorted(set(args.hold) - set(every))
         if unknown:
             raise InvalidInputError(f"--hold {', '.join(unknown)}: not a default parameter; allowed: {', '.join(every)}")
-        parameters = [key for key in every if key not in args.hold]
+        also = [k for k in resolve_parameters(args.also) if k not in every] if args.also else []
+        parameters = [key for key in every if key not in args.hold] + also
     runs = {p.stem: read_measured_csv(p) for p in paths}
     errors = {}
     for path in paths:
         others = [runs[name] for name in runs if name != path.stem]
         fitted = calibrate(others, base, parameters=parameters, thermal=True if parameters else None,
-                           priors=priors).vehicle
+                           priors=priors, window_s=args.window).vehicle
         result = simulate(fitted, read_cycle_csv(path), on_limit="continue")
         predicted = result.summary["battery_terminal_energy_j"]
         errors[path.stem] = 100.0 * (predicted / runs[path.stem].energy_j - 1.0)
