@@ -1046,9 +1046,10 @@ def i3_readme(vehicle: Vehicle, cell: CellTable) -> list[str]:
     lines += [f"| `{k}` | {v} | {why} |" for k, v, why in rows]
     lines += [
         "",
-        f"Its usable energy is {bat.usable_energy_j / 3.6e6:.2f} kWh. The preset has no heater or A/C (the package has",
-        "no thermal model yet), so it is a summer car: see `docs/real-roads.md` for what it gives on the logged",
-        "trips, before and after calibration.",
+        f"Its usable energy is {bat.usable_energy_j / 3.6e6:.2f} kWh. The preset has no `[cabin]`, `[hvac]`, `[pack_thermal]`",
+        "or `[warm_up]` table (nothing published for the i3 gives them), so as shipped it is a summer car: `--thermal`",
+        "or `tractive calibrate` on runs across the seasons add the tables with their documented defaults; see",
+        "`docs/real-roads.md` for what it gives on the logged trips, before and after calibration.",
     ]
     return lines
 

@@ -20,7 +20,8 @@ US (EPA, 40 CFR part 600 with SAE J1634)
 2. **Adjusted** (what the label shows): the two-cycle method's derating, unadjusted energy
    divided by 0.7 (the fuel economy multiplied by 0.7), which EPA applies to battery-electric
    vehicles in place of the five-cycle tests when only UDDS and HWFET are run. The five-cycle
-   formula needs cold-FTP and SC03 runs with a thermal model, which tractive does not have yet.
+   formula (cold-FTP at -7 degC with the heater, SC03 at 35 degC with the A/C, US06) is not
+   computed: it would rest on the thermal tables' defaults (FASTSim's Bolt), not on the car.
 3. **Combined**: 55 % city, 45 % highway, weighted on energy per distance
    (``kWh/100 mi = 0.55 city + 0.45 highway``; the MPGe is the harmonic mean with the same weights).
 4. **MPGe**: ``33.705 kWh per gallon equivalent / (kWh per mile)``.
