@@ -432,6 +432,32 @@ def test_batch_rows_equal_single_runs_for_thermal_variables(variations):
     assert "cabin_temperature_k" in full.timeseries
 
 
+def test_batch_rows_equal_single_runs_to_the_last_bit_with_every_thermal_model_on():
+    """Every number of a batch row is the single run's, bit for bit, the energy balance's residual
+    too (the batch summed the ledger's uses in another order, so with HVAC and pack heater energy
+    the residual differed in its last bits)."""
+    base = thermal_vehicle(**{"cabin.solar_load_w": 200.0})
+    cycle = load_cycle("udds")
+    variations = {"ambient.temperature_k": np.array([253.15, 263.15, 270.0, 303.15]),
+                  "hvac.heater": ["ptc", "heat_pump", "heat_pump", "ptc"],
+                  "hvac.set_point_k": np.array([291.15, 293.15, 295.15, 297.15]),
+                  "hvac.heat_pump_carnot_fraction": np.array([0.1, 0.15, 0.2, 0.25]),
+                  "hvac.ac_carnot_fraction": np.array([0.05, 0.1, 0.15, 0.2]),
+                  "cabin.conductance_w_per_k": np.array([30.0, 60.0, 90.0, 120.0]),
+                  "pack_thermal.conductance_w_per_k": np.array([1.0, 5.0, 20.0, 0.0]),
+                  "pack_thermal.heat_capacity_j_per_k": np.array([2e4, 5e4, 1e5, 4e5]),
+                  "hvac.max_power_w": np.array([1000.0, 2000.0, 3000.0, 4000.0])}
+    batch = simulate_batch(base, cycle, variations)
+    for i, row in batch.table.iterrows():
+        changes = {k: pack.file_value(k, float(pack.choice_codes(k, v, 4)[i]) if k in pack.VARIABLE_CHOICES
+                                      else float(np.broadcast_to(v, 4)[i])) for k, v in variations.items()}
+        single = simulate(base.replace(**changes), cycle, on_limit="continue").summary
+        assert single["hvac_energy_j"] > 0.0 and single["pack_heater_energy_j"] > 0.0 or i == 3
+        for key, value in single.items():
+            if key in row.index and isinstance(value, float):
+                assert row[key] == value or (math.isnan(row[key]) and math.isnan(value)), (i, key, row[key], value)
+
+
 def test_compiled_thermal_kernel_equals_its_python_source():
     import json
     import os
