@@ -500,6 +500,10 @@ BASE_TOML = load_vehicle("bmw_i3_60ah_2014").to_toml()
     ('[cabin]\nconductance_speed_w_per_k_per_m_per_s = -2\n', "cabin.conductance_speed_w_per_k_per_m_per_s"),
     ('[cabin]\nconductance_speed_w_per_k_per_m_per_s = nan\n', "cabin.conductance_speed_w_per_k_per_m_per_s"),
     ('[cabin]\nsolar_lod_w = 5\n', "did you mean 'solar_load_w'"),
+    # a heat pump that never works: its lowest ambient at or above the temperature it heats the cabin to
+    ('[cabin]\n[hvac]\nheater = "heat_pump"\nheat_pump_min_ambient_k = 300\n',
+     "hvac.heat_pump_min_ambient_k = 300 K must be below hvac.set_point_k - hvac.deadband_k = 294.65 K"),
+    ('[cabin]\n[hvac]\nheater = "heat_pump"\nheat_pump_min_ambient_k = 294.65\n', "must be below"),
 ])
 def test_bad_thermal_tables_are_refused(extra, message):
     text = BASE_TOML.replace("[ambient]", extra + "\n[ambient]")
@@ -529,6 +533,21 @@ def test_bad_heater_variations_are_refused(values, message):
     with pytest.raises(InvalidInputError) as info:
         pack.validate_variations(thermal_vehicle(), {"hvac.heater": values}, 2)
     assert message in str(info.value)
+
+
+@pytest.mark.parametrize("variations, message", [
+    ({"hvac.heat_pump_min_ambient_k": [263.15, 296.0]}, "hvac.heat_pump_min_ambient_k = 296 K (variant 1) must be below"),
+    ({"hvac.set_point_k": [295.15, 290.0], "hvac.heat_pump_min_ambient_k": 290.0}, "(variant 1) must be below"),
+    ({"hvac.deadband_k": [0.5, 8.0], "hvac.heat_pump_min_ambient_k": 290.0}, "(variant 1) must be below"),
+    ({"hvac.heater": ["ptc", "heat_pump"], "hvac.heat_pump_min_ambient_k": 300.0}, "(variant 1) must be below"),
+])
+def test_a_heat_pump_that_never_works_is_refused_in_a_batch(variations, message):
+    base = thermal_vehicle(**{"hvac.heater": "heat_pump"})
+    with pytest.raises(InvalidInputError) as info:
+        pack.validate_variations(base, variations, 2)
+    assert message in str(info.value)
+    # a PTC heater does not use the heat pump's lowest ambient
+    pack.validate_variations(thermal_vehicle(), {"hvac.heat_pump_min_ambient_k": [263.15, 300.0]}, 2)
 
 
 def test_charge_temperatures_varied_across_each_other_are_refused():

@@ -29,8 +29,8 @@ from tractive.physics.thermal import SPECIFIC_HEAT_AIR_J_PER_KG_K
 from tractive.vehicle.params import (DRIVEN_AXLES, HEATERS, PACK_CABIN_CONDUCTANCE_W_PER_K_PER_KWH,
                                      PACK_CONDUCTANCE_W_PER_K_PER_KWH, PACK_HEAT_CAPACITY_J_PER_K_PER_KWH, SECTIONS,
                                      SHIFT_RULES, SPECIFIC_GAS_CONSTANT_AIR_J_PER_KG_K, STANDARD_PRESSURE_PA, Vehicle,
-                                     check_efficiency_scale, check_soc_in_window, limit_or_default, road_load_form,
-                                     run_ambient_temperature_k)
+                                     check_efficiency_scale, check_heat_pump_min_ambient, check_soc_in_window,
+                                     limit_or_default, road_load_form, run_ambient_temperature_k)
 
 __all__ = ["PARAMETER_COLUMNS", "COLUMN_NUMBERS", "N_PARAMS", "MOTOR_TYPE_CODES", "VARIABLE_PARAMETERS", "FieldArrays",
            "VariantArrays", "pack_variants", "validate_variations", "SHIFT_RULE_CODES", "DRIVEN_AXLE_CODES",
@@ -603,6 +603,9 @@ def choice_codes(key: str, values, n: int, number=lambda i: i) -> np.ndarray:
 
 def _check_thermal_rules(base: Vehicle, fields: FieldArrays, number=lambda i: i) -> None:
     """The rules between thermal fields that variations can break (vehicle.params's own checks)."""
+    if base.hvac is not None:
+        check_heat_pump_min_ambient(fields["hvac.heater"], fields["hvac.heat_pump_min_ambient_k"],
+                                    fields["hvac.set_point_k"], fields["hvac.deadband_k"], number=number)
     if base.pack_thermal is not None:
         zero, full = fields["pack_thermal.charge_zero_temperature_k"], fields["pack_thermal.charge_full_temperature_k"]
         bad = ~(np.broadcast_to(zero, (fields.n,)) < np.broadcast_to(full, (fields.n,)))

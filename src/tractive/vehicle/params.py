@@ -70,6 +70,7 @@ __all__ = [
     "MIN_PART_EFFICIENCY",
     "PART_EFFICIENCY_REASON",
     "check_soc_in_window",
+    "check_heat_pump_min_ambient",
     "limit_or_default",
     "air_density_kg_per_m3",
     "road_load_form",
@@ -142,6 +143,23 @@ def check_soc_in_window(soc, soc_min, soc_max, *, key: str = "battery.initial_so
     if i is not None:
         raise InvalidInputError(f"{key} = {s[i]:g}{_variant(where, i, s.size)} is outside the SOC window "
                                 f"{soc_min:g} to {soc_max:g}")
+
+
+def check_heat_pump_min_ambient(heat_pump, min_ambient_k, set_point_k, deadband_k, number=lambda i: i) -> None:
+    """A heat pump's lowest working ambient must be below the temperature it heats the cabin to, the
+    dead band's low edge ``set_point_k - deadband_k`` (it heats only at ambients below that edge: at
+    or above it the heat pump would never work). ``heat_pump`` true (or 1) where the heater is a
+    heat pump; ``number(i)`` names value ``i`` as a variant of a batch (``None``: a single vehicle)."""
+    hp, low_ambient, set_point, band = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float)) for a in (
+        heat_pump, min_ambient_k, set_point_k, deadband_k)))
+    edge = set_point - band
+    i = _first((hp != 0.0) & ~(low_ambient < edge))
+    if i is not None:
+        n = number(i)
+        where = "" if n is None else f" (variant {n})"
+        raise InvalidInputError(f"hvac.heat_pump_min_ambient_k = {low_ambient[i]:g} K{where} must be below "
+                                f"hvac.set_point_k - hvac.deadband_k = {edge[i]:g} K, the temperature the heat pump heats "
+                                "the cabin to (at or above it the heat pump would never heat)")
 
 
 def limit_or_default(limit, default):
@@ -825,6 +843,8 @@ class HVAC(Validated):
     def __post_init__(self) -> None:
         _choice("hvac", "heater", self.heater, HEATERS)
         super().__post_init__()
+        check_heat_pump_min_ambient(self.heater == "heat_pump", self.heat_pump_min_ambient_k, self.set_point_k,
+                                    self.deadband_k, number=lambda i: None)
 
 
 @dataclass(frozen=True)
