@@ -493,6 +493,9 @@ BASE_TOML = load_vehicle("bmw_i3_60ah_2014").to_toml()
     ('[cabin]\nstart = "hot"\n', "cabin.start"),
     ('[cabin]\nheat_capacity_j_per_k = -5\n', "cabin.heat_capacity_j_per_k"),
     ('[cabin]\ninitial_temperature_k = 290\nstart = "set_point"\n[hvac]\n', "cabin.initial_temperature_k"),
+    # an offset from the ambient that a preconditioned start would have ignored
+    ('[cabin]\nstart = "set_point"\ninitial_offset_k = 10\n[hvac]\n',
+     "cabin.initial_offset_k = 10 K is the start above the ambient of cabin.start = 'ambient'"),
     ('[pack_thermal]\ncharge_zero_temperature_k = 290\ncharge_full_temperature_k = 280\n', "must be below"),
     ('[pack_thermal]\ninitial_temperature_k = 10\n', "pack_thermal.initial_temperature_k"),
     ('[warm_up]\nwarm_up_distance_m = 0\n', "warm_up.warm_up_distance_m"),
@@ -548,6 +551,20 @@ def test_a_heat_pump_that_never_works_is_refused_in_a_batch(variations, message)
     assert message in str(info.value)
     # a PTC heater does not use the heat pump's lowest ambient
     pack.validate_variations(thermal_vehicle(), {"hvac.heat_pump_min_ambient_k": [263.15, 300.0]}, 2)
+
+
+@pytest.mark.parametrize("changes, key, message", [
+    ({"cabin.start": "set_point"}, "cabin.initial_offset_k", "cabin.start = 'set_point'"),
+    ({"cabin.initial_temperature_k": 280.0}, "cabin.initial_offset_k", "cabin.initial_temperature_k = 280 K"),
+    ({"pack_thermal.initial_temperature_k": 280.0}, "pack_thermal.initial_offset_k",
+     "pack_thermal.initial_temperature_k = 280 K"),
+])
+def test_a_start_offset_varied_where_the_start_temperature_is_fixed_is_refused(changes, key, message):
+    """The variation had no effect at all (every variant started at the fixed temperature)."""
+    with pytest.raises(InvalidInputError) as info:
+        pack.validate_variations(thermal_vehicle(**changes), {key: [0.0, 10.0]}, 2)
+    assert f"{key} can be varied only for a base vehicle" in str(info.value) and message in str(info.value)
+    pack.validate_variations(thermal_vehicle(), {key: [0.0, 10.0]}, 2)
 
 
 def test_charge_temperatures_varied_across_each_other_are_refused():

@@ -545,6 +545,10 @@ def _checked_fields(base: Vehicle, variations: dict, n: int, number=lambda i: i)
         section = key.partition(".")[0]
         if section in ("cabin", "hvac", "pack_thermal", "warm_up") and getattr(base, section) is None:
             raise InvalidInputError(f"{key} can be varied only for a base vehicle with a [{section}] table")
+        fixed = _fixed_start(base, key)
+        if fixed:
+            raise InvalidInputError(f"{key} can be varied only for a base vehicle whose {section} starts at the ambient "
+                                    f"temperature (this one starts at {fixed})")
         if key in VARIABLE_CHOICES:
             out[key] = choice_codes(key, values, n, number=number)
             continue
@@ -582,6 +586,19 @@ def _checked_fields(base: Vehicle, variations: dict, n: int, number=lambda i: i)
     if "battery.initial_soc" in out:
         check_soc_in_window(out["battery.initial_soc"], base.battery.soc_min, base.battery.soc_max)
     return fields
+
+
+def _fixed_start(base: Vehicle, key: str) -> str:
+    """What fixes the start temperature of the cabin or pack where ``key`` is its offset above the
+    ambient (which then has no effect); empty where it follows the ambient."""
+    if key == "cabin.initial_offset_k":
+        if base.cabin.initial_temperature_k is not None:
+            return f"cabin.initial_temperature_k = {base.cabin.initial_temperature_k:g} K"
+        if base.cabin.start != "ambient":
+            return f"the set point, cabin.start = {base.cabin.start!r}"
+    if key == "pack_thermal.initial_offset_k" and base.pack_thermal.initial_temperature_k is not None:
+        return f"pack_thermal.initial_temperature_k = {base.pack_thermal.initial_temperature_k:g} K"
+    return ""
 
 
 def choice_codes(key: str, values, n: int, number=lambda i: i) -> np.ndarray:

@@ -804,6 +804,10 @@ class Cabin(Validated):
         if self.initial_temperature_k is not None and (self.start != "ambient" or self.initial_offset_k != 0.0):
             raise InvalidInputError("cabin.initial_temperature_k sets the start temperature; it cannot be given with "
                                     "cabin.start = 'set_point' or cabin.initial_offset_k")
+        if self.start == "set_point" and self.initial_offset_k != 0.0:
+            raise InvalidInputError(f"cabin.initial_offset_k = {self.initial_offset_k:g} K is the start above the ambient "
+                                    "of cabin.start = 'ambient'; with cabin.start = 'set_point' the cabin starts at the "
+                                    "set point: give one of them")
 
 
 @dataclass(frozen=True)
