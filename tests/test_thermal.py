@@ -432,6 +432,32 @@ def test_batch_rows_equal_single_runs_for_thermal_variables(variations):
     assert "cabin_temperature_k" in full.timeseries
 
 
+def test_batch_rows_equal_single_runs_to_the_last_bit_with_every_thermal_model_on():
+    """Every number of a batch row is the single run's, bit for bit, the energy balance's residual
+    too (the batch summed the ledger's uses in another order, so with HVAC and pack heater energy
+    the residual differed in its last bits)."""
+    base = thermal_vehicle(**{"cabin.solar_load_w": 200.0})
+    cycle = load_cycle("udds")
+    variations = {"ambient.temperature_k": np.array([253.15, 263.15, 270.0, 303.15]),
+                  "hvac.heater": ["ptc", "heat_pump", "heat_pump", "ptc"],
+                  "hvac.set_point_k": np.array([291.15, 293.15, 295.15, 297.15]),
+                  "hvac.heat_pump_carnot_fraction": np.array([0.1, 0.15, 0.2, 0.25]),
+                  "hvac.ac_carnot_fraction": np.array([0.05, 0.1, 0.15, 0.2]),
+                  "cabin.conductance_w_per_k": np.array([30.0, 60.0, 90.0, 120.0]),
+                  "pack_thermal.conductance_w_per_k": np.array([1.0, 5.0, 20.0, 0.0]),
+                  "pack_thermal.heat_capacity_j_per_k": np.array([2e4, 5e4, 1e5, 4e5]),
+                  "hvac.max_power_w": np.array([1000.0, 2000.0, 3000.0, 4000.0])}
+    batch = simulate_batch(base, cycle, variations)
+    for i, row in batch.table.iterrows():
+        changes = {k: pack.file_value(k, float(pack.choice_codes(k, v, 4)[i]) if k in pack.VARIABLE_CHOICES
+                                      else float(np.broadcast_to(v, 4)[i])) for k, v in variations.items()}
+        single = simulate(base.replace(**changes), cycle, on_limit="continue").summary
+        assert single["hvac_energy_j"] > 0.0 and single["pack_heater_energy_j"] > 0.0 or i == 3
+        for key, value in single.items():
+            if key in row.index and isinstance(value, float):
+                assert row[key] == value or (math.isnan(row[key]) and math.isnan(value)), (i, key, row[key], value)
+
+
 def test_compiled_thermal_kernel_equals_its_python_source():
     import json
     import os
@@ -467,6 +493,9 @@ BASE_TOML = load_vehicle("bmw_i3_60ah_2014").to_toml()
     ('[cabin]\nstart = "hot"\n', "cabin.start"),
     ('[cabin]\nheat_capacity_j_per_k = -5\n', "cabin.heat_capacity_j_per_k"),
     ('[cabin]\ninitial_temperature_k = 290\nstart = "set_point"\n[hvac]\n', "cabin.initial_temperature_k"),
+    # an offset from the ambient that a preconditioned start would have ignored
+    ('[cabin]\nstart = "set_point"\ninitial_offset_k = 10\n[hvac]\n',
+     "cabin.initial_offset_k = 10 K is the start above the ambient of cabin.start = 'ambient'"),
     ('[pack_thermal]\ncharge_zero_temperature_k = 290\ncharge_full_temperature_k = 280\n', "must be below"),
     ('[pack_thermal]\ninitial_temperature_k = 10\n', "pack_thermal.initial_temperature_k"),
     ('[warm_up]\nwarm_up_distance_m = 0\n', "warm_up.warm_up_distance_m"),
@@ -474,6 +503,10 @@ BASE_TOML = load_vehicle("bmw_i3_60ah_2014").to_toml()
     ('[cabin]\nconductance_speed_w_per_k_per_m_per_s = -2\n', "cabin.conductance_speed_w_per_k_per_m_per_s"),
     ('[cabin]\nconductance_speed_w_per_k_per_m_per_s = nan\n', "cabin.conductance_speed_w_per_k_per_m_per_s"),
     ('[cabin]\nsolar_lod_w = 5\n', "did you mean 'solar_load_w'"),
+    # a heat pump that never works: its lowest ambient at or above the temperature it heats the cabin to
+    ('[cabin]\n[hvac]\nheater = "heat_pump"\nheat_pump_min_ambient_k = 300\n',
+     "hvac.heat_pump_min_ambient_k = 300 K must be below hvac.set_point_k - hvac.deadband_k = 294.65 K"),
+    ('[cabin]\n[hvac]\nheater = "heat_pump"\nheat_pump_min_ambient_k = 294.65\n', "must be below"),
 ])
 def test_bad_thermal_tables_are_refused(extra, message):
     text = BASE_TOML.replace("[ambient]", extra + "\n[ambient]")
@@ -503,6 +536,35 @@ def test_bad_heater_variations_are_refused(values, message):
     with pytest.raises(InvalidInputError) as info:
         pack.validate_variations(thermal_vehicle(), {"hvac.heater": values}, 2)
     assert message in str(info.value)
+
+
+@pytest.mark.parametrize("variations, message", [
+    ({"hvac.heat_pump_min_ambient_k": [263.15, 296.0]}, "hvac.heat_pump_min_ambient_k = 296 K (variant 1) must be below"),
+    ({"hvac.set_point_k": [295.15, 290.0], "hvac.heat_pump_min_ambient_k": 290.0}, "(variant 1) must be below"),
+    ({"hvac.deadband_k": [0.5, 8.0], "hvac.heat_pump_min_ambient_k": 290.0}, "(variant 1) must be below"),
+    ({"hvac.heater": ["ptc", "heat_pump"], "hvac.heat_pump_min_ambient_k": 300.0}, "(variant 1) must be below"),
+])
+def test_a_heat_pump_that_never_works_is_refused_in_a_batch(variations, message):
+    base = thermal_vehicle(**{"hvac.heater": "heat_pump"})
+    with pytest.raises(InvalidInputError) as info:
+        pack.validate_variations(base, variations, 2)
+    assert message in str(info.value)
+    # a PTC heater does not use the heat pump's lowest ambient
+    pack.validate_variations(thermal_vehicle(), {"hvac.heat_pump_min_ambient_k": [263.15, 300.0]}, 2)
+
+
+@pytest.mark.parametrize("changes, key, message", [
+    ({"cabin.start": "set_point"}, "cabin.initial_offset_k", "cabin.start = 'set_point'"),
+    ({"cabin.initial_temperature_k": 280.0}, "cabin.initial_offset_k", "cabin.initial_temperature_k = 280 K"),
+    ({"pack_thermal.initial_temperature_k": 280.0}, "pack_thermal.initial_offset_k",
+     "pack_thermal.initial_temperature_k = 280 K"),
+])
+def test_a_start_offset_varied_where_the_start_temperature_is_fixed_is_refused(changes, key, message):
+    """The variation had no effect at all (every variant started at the fixed temperature)."""
+    with pytest.raises(InvalidInputError) as info:
+        pack.validate_variations(thermal_vehicle(**changes), {key: [0.0, 10.0]}, 2)
+    assert f"{key} can be varied only for a base vehicle" in str(info.value) and message in str(info.value)
+    pack.validate_variations(thermal_vehicle(), {key: [0.0, 10.0]}, 2)
 
 
 def test_charge_temperatures_varied_across_each_other_are_refused():

@@ -29,8 +29,8 @@ from tractive.physics.thermal import SPECIFIC_HEAT_AIR_J_PER_KG_K
 from tractive.vehicle.params import (DRIVEN_AXLES, HEATERS, PACK_CABIN_CONDUCTANCE_W_PER_K_PER_KWH,
                                      PACK_CONDUCTANCE_W_PER_K_PER_KWH, PACK_HEAT_CAPACITY_J_PER_K_PER_KWH, SECTIONS,
                                      SHIFT_RULES, SPECIFIC_GAS_CONSTANT_AIR_J_PER_KG_K, STANDARD_PRESSURE_PA, Vehicle,
-                                     check_efficiency_scale, check_soc_in_window, limit_or_default, road_load_form,
-                                     run_ambient_temperature_k)
+                                     check_efficiency_scale, check_heat_pump_min_ambient, check_soc_in_window,
+                                     limit_or_default, road_load_form, run_ambient_temperature_k)
 
 __all__ = ["PARAMETER_COLUMNS", "COLUMN_NUMBERS", "N_PARAMS", "MOTOR_TYPE_CODES", "VARIABLE_PARAMETERS", "FieldArrays",
            "VariantArrays", "pack_variants", "validate_variations", "SHIFT_RULE_CODES", "DRIVEN_AXLE_CODES",
@@ -545,6 +545,10 @@ def _checked_fields(base: Vehicle, variations: dict, n: int, number=lambda i: i)
         section = key.partition(".")[0]
         if section in ("cabin", "hvac", "pack_thermal", "warm_up") and getattr(base, section) is None:
             raise InvalidInputError(f"{key} can be varied only for a base vehicle with a [{section}] table")
+        fixed = _fixed_start(base, key)
+        if fixed:
+            raise InvalidInputError(f"{key} can be varied only for a base vehicle whose {section} starts at the ambient "
+                                    f"temperature (this one starts at {fixed})")
         if key in VARIABLE_CHOICES:
             out[key] = choice_codes(key, values, n, number=number)
             continue
@@ -584,6 +588,19 @@ def _checked_fields(base: Vehicle, variations: dict, n: int, number=lambda i: i)
     return fields
 
 
+def _fixed_start(base: Vehicle, key: str) -> str:
+    """What fixes the start temperature of the cabin or pack where ``key`` is its offset above the
+    ambient (which then has no effect); empty where it follows the ambient."""
+    if key == "cabin.initial_offset_k":
+        if base.cabin.initial_temperature_k is not None:
+            return f"cabin.initial_temperature_k = {base.cabin.initial_temperature_k:g} K"
+        if base.cabin.start != "ambient":
+            return f"the set point, cabin.start = {base.cabin.start!r}"
+    if key == "pack_thermal.initial_offset_k" and base.pack_thermal.initial_temperature_k is not None:
+        return f"pack_thermal.initial_temperature_k = {base.pack_thermal.initial_temperature_k:g} K"
+    return ""
+
+
 def choice_codes(key: str, values, n: int, number=lambda i: i) -> np.ndarray:
     """A choice variation as the numbers of its choices (names or numbers given)."""
     choices = VARIABLE_CHOICES[key]
@@ -603,6 +620,9 @@ def choice_codes(key: str, values, n: int, number=lambda i: i) -> np.ndarray:
 
 def _check_thermal_rules(base: Vehicle, fields: FieldArrays, number=lambda i: i) -> None:
     """The rules between thermal fields that variations can break (vehicle.params's own checks)."""
+    if base.hvac is not None:
+        check_heat_pump_min_ambient(fields["hvac.heater"], fields["hvac.heat_pump_min_ambient_k"],
+                                    fields["hvac.set_point_k"], fields["hvac.deadband_k"], number=number)
     if base.pack_thermal is not None:
         zero, full = fields["pack_thermal.charge_zero_temperature_k"], fields["pack_thermal.charge_full_temperature_k"]
         bad = ~(np.broadcast_to(zero, (fields.n,)) < np.broadcast_to(full, (fields.n,)))
