@@ -166,3 +166,72 @@ def test_efficiencies_of_the_parts_that_pass_power_on_are_above_one_half():
             simulate_batch(thermal, load_cycle("udds"), {key: [0.9, 0.2]})
     with pytest.raises(InvalidInputError, match=r"gear_efficiencies\[0\] = 0\.3 is out of range"):
         BOLT.replace(transmission={"gear_ratios": [12.0, 7.0], "gear_efficiencies": [0.3, 0.97]})
+
+
+# -- thermal variables: every one, at its bounds, equal to the single run of Vehicle.replace --------
+
+from tractive.chain import pack  # noqa: E402
+from tractive.vehicle.params import THERMAL_SECTIONS, with_thermal_defaults  # noqa: E402
+
+#: The thermal variables of a batch: the ambient temperature and the keys of the four tables.
+THERMAL_VARIABLES = tuple(k for k in pack.VARIABLE_PARAMETERS
+                          if k == "ambient.temperature_k" or k.partition(".")[0] in THERMAL_SECTIONS)
+#: Every thermal model on (a pack heater, the cold car), in the cold and in the heat.
+THERMAL_BASE = with_thermal_defaults(BOLT)[0].replace(**{"pack_thermal.heater_max_power_w": 2000.0})
+#: Bounds that a rule between fields narrows (charge_zero_temperature_k < charge_full_temperature_k at its default).
+_RULE_BOUNDS = {"pack_thermal.charge_zero_temperature_k": (None, 283.0),
+                "pack_thermal.charge_full_temperature_k": (263.5, None)}
+
+
+def _same(batch_value, single_value) -> bool:
+    """Equal to the last bit (a summary's None is the table's NaN)."""
+    if single_value is None:
+        return bool(np.isnan(batch_value))
+    if isinstance(single_value, str):
+        return batch_value == single_value
+    return batch_value == single_value or (np.isnan(batch_value) and np.isnan(single_value))
+
+
+def _bound_values(key: str) -> list:
+    """Both ends of the key's declared range (the nearest number inside an open end) and a value between."""
+    if key in pack.VARIABLE_CHOICES:
+        return ["ptc", "heat_pump", 1, 0.0]  # names as text and numbers, as a batch takes them
+    meta = pack._declaration(key)
+    lo = meta["ge"] if meta["ge"] is not None else np.nextafter(meta["gt"], np.inf)
+    hi = meta["le"] if meta["le"] is not None else np.nextafter(meta["lt"], -np.inf)
+    rule_lo, rule_hi = _RULE_BOUNDS.get(key, (None, None))
+    lo, hi = rule_lo if rule_lo is not None else lo, rule_hi if rule_hi is not None else hi
+    return [lo, lo + (hi - lo) / 3.0, hi]
+
+
+def test_the_ledger_uses_of_a_batch_row_are_summed_in_the_order_of_the_ledger():
+    from tractive.chain.batch import _LEDGER_USES
+
+    ledger = simulate(THERMAL_BASE, load_cycle("udds").segment(0, 60)).ledger
+    assert _LEDGER_USES == tuple(e.key for e in ledger.entries if e.side == "use")
+
+
+@pytest.mark.parametrize("ambient_k", [266.15, 308.15])
+@pytest.mark.parametrize("key", THERMAL_VARIABLES)
+def test_every_thermal_variable_at_its_bounds_equals_the_single_run_bit_for_bit(key, ambient_k):
+    """Each thermal key of VARIABLE_PARAMETERS, at both ends of its range: every column of the batch
+    row is the single run's summary of the variant made with Vehicle.replace, to the last bit (the
+    balance residual was summed in another order, and differed in its last bits)."""
+    base = THERMAL_BASE.replace(**{"ambient.temperature_k": ambient_k})
+    cycle = load_cycle("udds")
+    values = _bound_values(key)
+    table = simulate_batch(base, cycle, {key: values}).table
+    assert len(table) == len(values)
+    for i, value in enumerate(values):
+        file_value = pack.file_value(key, pack.choice_codes(key, [value], 1)[0]) if key in pack.VARIABLE_CHOICES \
+            else value
+        row = table.iloc[i]
+        try:
+            single = simulate(base.replace(**{key: file_value}), cycle, on_limit="continue").summary
+        except InfeasibleDemandError:  # a demand no speed meets: the row says so, as documented
+            assert row["status"] == "infeasible", (key, value)
+            continue
+        compared = [c for c in table.columns if c in single and c not in ("cycle",)]
+        assert len(compared) >= 20
+        for column in compared:
+            assert _same(row[column], single[column]), (key, value, column, row[column], single[column])

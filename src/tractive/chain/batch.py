@@ -37,9 +37,11 @@ BATCH_COLUMNS = (
 # memory per variant of a chunk [bytes]: the parameter and table matrices, the summary and the table
 _BYTES_PER_VARIANT = 2_000
 
-_LEDGER_USES = ("battery_internal_loss_j", "aux_energy_j", "converter_loss_j", "motor_loss_j", "transmission_loss_j",
-                "friction_brake_energy_j", "wheel_energy_positive_j", "wheel_energy_negative_j", "hvac_energy_j",
-                "pack_heater_energy_j")
+# the uses of the ledger in the order of simulate()'s EnergyLedger: the residual is their sum taken
+# from the left, so another order (HVAC and pack heater last) rounds differently on a thermal run
+_LEDGER_USES = ("battery_internal_loss_j", "aux_energy_j", "hvac_energy_j", "pack_heater_energy_j", "converter_loss_j",
+                "motor_loss_j", "transmission_loss_j", "friction_brake_energy_j", "wheel_energy_positive_j",
+                "wheel_energy_negative_j")
 
 
 @dataclass(frozen=True)
