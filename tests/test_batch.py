@@ -235,3 +235,19 @@ def test_every_thermal_variable_at_its_bounds_equals_the_single_run_bit_for_bit(
         assert len(compared) >= 20
         for column in compared:
             assert _same(row[column], single[column]), (key, value, column, row[column], single[column])
+
+
+@pytest.mark.parametrize("section", ["cabin", "pack_thermal"])
+def test_an_offset_beside_a_start_temperature_is_refused_as_the_vehicle_refuses_it(section):
+    """A base whose table gives initial_temperature_k refuses an initial_offset_k beside it
+    (Vehicle.replace does); the batch took the varied offset and dropped it, every row the same."""
+    base = THERMAL_BASE.replace(**{f"{section}.initial_temperature_k": 290.0})
+    key = f"{section}.initial_offset_k"
+    with pytest.raises(InvalidInputError, match="initial_temperature_k"):
+        base.replace(**{key: 20.0})
+    with pytest.raises(InvalidInputError) as err:
+        simulate_batch(base, load_cycle("udds"), {key: [0.0, 20.0]})
+    assert str(err.value).startswith(f"{key} = 20 K (variant 1) cannot be varied: the base vehicle's "
+                                     f"{section}.initial_temperature_k = 290 K sets")
+    zero = simulate_batch(base, load_cycle("udds"), {key: [0.0]}).table  # the vehicle's own value is taken
+    assert zero["battery_terminal_energy_j"][0] == simulate(base, load_cycle("udds")).summary["battery_terminal_energy_j"]

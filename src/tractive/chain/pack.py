@@ -603,6 +603,20 @@ def choice_codes(key: str, values, n: int, number=lambda i: i) -> np.ndarray:
 
 def _check_thermal_rules(base: Vehicle, fields: FieldArrays, number=lambda i: i) -> None:
     """The rules between thermal fields that variations can break (vehicle.params's own checks)."""
+    for section, what in (("cabin", "cabin"), ("pack_thermal", "pack")):
+        # a start temperature in the file is the start: an offset beside it is refused, as Vehicle does
+        # (the columns would take the temperature and drop the offset)
+        obj = getattr(base, section)
+        if obj is None or obj.initial_temperature_k is None:
+            continue
+        offset = np.broadcast_to(fields[f"{section}.initial_offset_k"], (fields.n,))
+        bad = offset != 0.0
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InvalidInputError(f"{section}.initial_offset_k = {offset[i]:g} K (variant {number(i)}) cannot be "
+                                    f"varied: the base vehicle's {section}.initial_temperature_k = "
+                                    f"{obj.initial_temperature_k:g} K sets the {what}'s start temperature; vary the "
+                                    f"offset of a base without it")
     if base.pack_thermal is not None:
         zero, full = fields["pack_thermal.charge_zero_temperature_k"], fields["pack_thermal.charge_full_temperature_k"]
         bad = ~(np.broadcast_to(zero, (fields.n,)) < np.broadcast_to(full, (fields.n,)))
