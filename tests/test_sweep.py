@@ -747,3 +747,139 @@ def test_a_folder_or_spec_that_is_no_path_is_one_line(tmp_path):
         read_sweep_table(3)
     with pytest.raises(TypeError, match=r"'worker' \(did you mean 'workers'\?\)"):
         run_sweep(spec_of(tmp_path, GRID), tmp_path / "o", worker=1)
+
+
+# -- thermal variables in sweeps --------------------------------------------------------------------
+
+THERMAL_GRID = """
+vehicle = "car.toml"
+cycles = ["cold.csv", "hwfet"]
+chunk_size = 5
+[grid]
+"hvac.heater" = ["ptc", "heat_pump"]
+"ambient.temperature_k" = [213.15, 283.15, 333.15]
+"hvac.set_point_k" = [283.15, 308.15]
+"""
+
+THERMAL_MC = """
+vehicle = "car.toml"
+cycles = ["cold.csv", "hwfet"]
+chunk_size = 5
+[monte_carlo]
+samples = 8
+seed = 3
+[monte_carlo.parameters]
+"ambient.temperature_k" = { distribution = "uniform", low = 253.15, high = 313.15 }
+"cabin.solar_load_w" = { distribution = "uniform", low = 0, high = 800 }
+"pack_thermal.conductance_w_per_k" = { distribution = "uniform", low = 0, high = 200 }
+"hvac.heat_pump_carnot_fraction" = { distribution = "uniform", low = 0.1, high = 0.4 }
+"warm_up.tyre_warm_rise_k" = { distribution = "triangular", low = 0, mode = 15, high = 60 }
+"""
+
+
+def thermal_files(tmp_path, ambient_c=None):
+    """A Bolt with every thermal table (a pack heater too, a heat pump) and a 10-minute UDDS CSV that
+    carries its own ambient temperature (-10 to 5 degC), beside a spec."""
+    from tractive.cycles.library import load_cycle
+    from tractive.vehicle.params import with_thermal_defaults
+    from tractive.vehicle.presets import load_vehicle
+
+    car = with_thermal_defaults(load_vehicle("chevrolet_bolt_2017"))[0].replace(
+        **{"pack_thermal.heater_max_power_w": 2000.0, "hvac.heater": "heat_pump"})
+    (tmp_path / "car.toml").write_text(car.to_toml(), encoding="utf-8")
+    udds = load_cycle("udds").segment(0, 600)
+    ambient = np.linspace(-10.0, 5.0, udds.n_samples) if ambient_c is None else np.full(udds.n_samples, ambient_c)
+    pd.DataFrame({"time_s": udds.time_s, "speed_m_per_s": udds.speed_m_per_s,
+                  "ambient_temperature_c": ambient}).to_csv(tmp_path / "cold.csv", index=False)
+    return car
+
+
+def assert_rows_are_single_runs(spec, table):
+    """Every row of a sweep is the single run of its variant made with Vehicle.replace, bit for bit."""
+    from tractive.chain import pack
+    from tractive.chain.simulate import simulate
+
+    assert len(table) == spec.n_variants * len(spec.cycles)
+    cycles = {c.name: c for c in spec.cycles}
+    for _, row in table.iterrows():
+        vehicle = spec.vehicle.replace(**{k: pack.file_value(k, row[k]) for k in spec.parameters})
+        single = simulate(vehicle, cycles[row["cycle"]], on_limit="continue").summary
+        compared = [c for c in table.columns if c in single and c != "cycle"]
+        assert "hvac_energy_j" in compared and len(compared) >= 20
+        for c in compared:
+            want = np.nan if single[c] is None else single[c]
+            assert row[c] == want or (np.isnan(row[c]) and np.isnan(want)), (row["variant"], row["cycle"], c)
+
+
+def test_thermal_grid_and_monte_carlo_rows_are_the_single_runs(tmp_path):
+    """A grid of the heater (by name), the ambient temperature at both ends of its range and the set
+    point at both of its, and a Monte Carlo design of five thermal keys, over a cycle with its own
+    ambient temperature and one without: every row, in this process and in worker processes, is
+    simulate() of the variant built with Vehicle.replace (the cycle's own temperature wins on it)."""
+    thermal_files(tmp_path)
+    grid = read_sweep_spec(write(tmp_path, THERMAL_GRID))
+    assert list(grid.design()["hvac.heater"]) == [0.0] * 6 + [1.0] * 6  # the names as their numbers
+    local = run_sweep(grid, tmp_path / "grid", progress=False, workers=1)
+    assert_rows_are_single_runs(grid, local)
+    pool = run_sweep(grid, tmp_path / "grid-pool", progress=False, workers=2)
+    pd.testing.assert_frame_equal(pool, local)
+    # on the cycle with its own ambient temperature the varied one does nothing; on the other it acts
+    cold = local[(local.cycle == "cold") & (local["hvac.heater"] == 1) & (local["hvac.set_point_k"] == 308.15)]
+    assert cold["hvac_energy_j"].nunique() == 1
+    hw = local[(local.cycle == "hwfet") & (local["hvac.heater"] == 1) & (local["hvac.set_point_k"] == 308.15)]
+    assert hw["hvac_energy_j"].nunique() == 3
+    mc = read_sweep_spec(write(tmp_path, THERMAL_MC))
+    assert_rows_are_single_runs(mc, run_sweep(mc, tmp_path / "mc", progress=False, workers=1))
+
+
+def test_thermal_sweep_on_a_dask_worker_process_equals_the_local_run(tmp_path):
+    """A real scheduler with a worker in its own process (the vehicle, its thermal tables and the
+    cycles pickled to it): the same table as the local run, to the last bit."""
+    distributed = pytest.importorskip("distributed")
+    thermal_files(tmp_path)
+    spec = read_sweep_spec(write(tmp_path, THERMAL_GRID))
+    local = run_sweep(spec, tmp_path / "local", progress=False, workers=1)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, protocol="tcp",
+                                  dashboard_address=None) as cluster:
+        remote = run_sweep(spec, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+    pd.testing.assert_frame_equal(remote, local)
+
+
+def test_a_cycle_whose_ambient_temperature_changed_is_another_sweep(tmp_path):
+    """The cycle's ambient temperature decides the thermal rows: a sweep over a CSV whose
+    ambient_temperature_c was changed is refused as another sweep (it was resumed from the old
+    parts, every row the old temperature's)."""
+    thermal_files(tmp_path)
+    text = THERMAL_GRID.replace('"hwfet"', '"udds"').replace("chunk_size = 5", "chunk_size = 100")
+    out = tmp_path / "out"
+    first = run_sweep(read_sweep_spec(write(tmp_path, text)), out, progress=False)
+    thermal_files(tmp_path, ambient_c=20.0)
+    warm = read_sweep_spec(write(tmp_path, text))
+    with pytest.raises(InvalidInputError, match=r"holds a different sweep \(cycles_hash differ\)"):
+        run_sweep(warm, out, progress=False)
+    again = run_sweep(warm, out, progress=False, overwrite=True)
+    cold_rows, warm_rows = (t[t.cycle == "cold"]["hvac_energy_j"].to_numpy() for t in (first, again))
+    assert (warm_rows < cold_rows).all()  # 20 degC needs less heat than -10 to 5 degC at every set point
+
+
+@pytest.mark.parametrize("body, message", [
+    ('"hvac.heater" = ["ptc", "gas"]', "grid.hvac.heater[1] = 'gas' is not known; allowed: 'ptc' (0), 'heat_pump' (1)"),
+    ('"hvac.heater" = ["heat-pump"]', "is not known (did you mean 'heat_pump'?)"),
+    ('"hvac.heater" = [0, 2]', "hvac.heater = 2.0 (variant 1) is not known; allowed: 'ptc' (0), 'heat_pump' (1)"),
+    ('"hvac.set_point_k" = [295.15, 400]', "grid.hvac.set_point_k: hvac.set_point_k = 400 (variant 1) is out of range; "
+                                           "allowed: 283.15 to 308.15 K"),
+    ('"pack_thermal.conductance_w_per_k" = [-1, 5]', "pack_thermal.conductance_w_per_k = -1 (variant 0) is out of "
+                                                     "range; allowed: 0 to 10000 W/K"),
+])
+def test_thermal_values_out_of_range_are_refused_when_the_spec_is_read(tmp_path, body, message):
+    thermal_files(tmp_path)
+    with pytest.raises(InvalidInputError) as err:
+        read_sweep_spec(write(tmp_path, f'vehicle = "car.toml"\ncycles = ["hwfet"]\n[grid]\n{body}\n'))
+    assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_thermal_key_on_a_base_without_its_table_is_refused(tmp_path):
+    with pytest.raises(InvalidInputError, match=r"cabin.solar_load_w can be varied only for a base vehicle with a "
+                                                r"\[cabin\] table"):
+        read_sweep_spec(write(tmp_path, 'vehicle = "chevrolet_bolt_2017"\ncycles = ["hwfet"]\n[grid]\n'
+                                        '"cabin.solar_load_w" = [0, 500]\n'))

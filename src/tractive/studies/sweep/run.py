@@ -290,6 +290,18 @@ def _check_key(key, where: str) -> str:
     return key
 
 
+def _choice_number(key: str, value, label: str, where: str) -> float:
+    """A grid value of a choice parameter (``hvac.heater``): its name, or its number as the design holds it."""
+    choices = pack.VARIABLE_CHOICES[key]
+    if isinstance(value, str):
+        if value not in choices:
+            allowed = ", ".join(f"{c!r} ({k})" for k, c in enumerate(choices))
+            raise _fail(where, f"{label} = {describe_value(value)} is not known{suggest(value, choices)}; "
+                               f"allowed: {allowed}")
+        return float(choices.index(value))
+    return _number(value, label, where)  # a number: its range (a choice's number) is checked with the design
+
+
 def _grid_values(key: str, value, where: str, before: int = 1) -> tuple[float, ...]:
     """The values of one grid axis; ``before`` is the product of the axes before it, and the count
     times that is checked against :data:`MAX_VARIANTS` before any value is built."""
@@ -304,7 +316,8 @@ def _grid_values(key: str, value, where: str, before: int = 1) -> tuple[float, .
         if not value:
             raise _fail(where, f"{label} is an empty list; give at least one value")
         check_count(len(value))
-        vals = [_number(v, f"{label}[{i}]", where) for i, v in enumerate(value)]
+        vals = [_choice_number(key, v, f"{label}[{i}]", where) if key in pack.VARIABLE_CHOICES
+                else _number(v, f"{label}[{i}]", where) for i, v in enumerate(value)]
         if len(set(vals)) != len(vals):
             raise _fail(where, f"{label} repeats a value")
         return tuple(vals)
@@ -589,6 +602,9 @@ def _cycles_hash(cycles) -> str:
         h.update(c.name.encode())
         for arr in (c.time_s, c.speed_m_per_s, c.grade_rad):
             h.update(np.ascontiguousarray(arr, dtype="<f8").tobytes())
+        if c.ambient_temperature_c is not None:  # the thermal models' ambient (a cycle without one hashes as before)
+            h.update(b"ambient_temperature_c")
+            h.update(np.ascontiguousarray(c.ambient_temperature_c, dtype="<f8").tobytes())
     return h.hexdigest()
 
 
