@@ -883,3 +883,40 @@ def test_a_thermal_key_on_a_base_without_its_table_is_refused(tmp_path):
                                                 r"\[cabin\] table"):
         read_sweep_spec(write(tmp_path, 'vehicle = "chevrolet_bolt_2017"\ncycles = ["hwfet"]\n[grid]\n'
                                         '"cabin.solar_load_w" = [0, 500]\n'))
+
+
+def test_the_report_of_a_thermal_sweep_holds_the_hvac_energy_and_names_the_heater(tmp_path):
+    """sweep-report on thermal variables: the HVAC energy per km beside consumption and range in
+    every grid table and figure and in the Monte Carlo statistics (it was not reported at all), the
+    heater's numbers named; a sweep without thermal models reports as before."""
+    from tractive.studies.sweep.report import _axis, sweep_report
+
+    thermal_files(tmp_path)
+    spec = read_sweep_spec(write(tmp_path, THERMAL_GRID))
+    table = run_sweep(spec, tmp_path / "grid", progress=False, workers=1)
+    report = sweep_report(tmp_path / "grid")
+    heater = pd.read_csv(tmp_path / "grid" / "_report" / "grid_hvac_heater.csv")
+    assert list(heater.columns[:3]) == ["cycle", "hvac.heater", "hvac.heater_name"]
+    assert list(heater["hvac.heater_name"]) == ["ptc", "heat_pump"] * 2
+    for cycle in ("cold", "hwfet"):
+        for code in (0, 1):
+            rows = table[(table.cycle == cycle) & (table["hvac.heater"] == code)]
+            per_km = rows["hvac_energy_j"] / 3600.0 / (rows["distance_m"] / 1000.0)  # Wh per km of each row
+            got = heater[(heater.cycle == cycle) & (heater["hvac.heater"] == code)].iloc[0]
+            assert got["hvac_energy_wh_per_km_mean"] == pytest.approx(per_km.mean(), rel=1e-7)
+            assert got["hvac_energy_wh_per_km_max"] == pytest.approx(per_km.max(), rel=1e-7)
+    cold = heater[heater.cycle == "cold"].set_index("hvac.heater_name")
+    assert cold.loc["heat_pump", "hvac_energy_wh_per_km_mean"] < cold.loc["ptc", "hvac_energy_wh_per_km_mean"]
+    assert "hvac_energy_wh_per_km_mean" in report["tables"]["hvac.set_point_k"]
+    assert _axis("hvac.heater") == "hvac.heater (0 = ptc, 1 = heat_pump)"
+    assert _axis("hvac.set_point_k") == "hvac.set_point_k [K]"
+    assert {p.name for p in report["files"]} >= {"grid_hvac_heater.png", "grid_heatmap.png"}
+    mc = read_sweep_spec(write(tmp_path, THERMAL_MC))
+    run_sweep(mc, tmp_path / "mc", progress=False, workers=1)
+    stats = sweep_report(tmp_path / "mc", figures=False)
+    assert set(stats["percentiles"]["metric"]) == {"consumption_wh_per_km", "range_km", "hvac_energy_wh_per_km"}
+    assert set(stats["sensitivity"]["metric"]) == {"consumption_wh_per_km", "range_km", "hvac_energy_wh_per_km"}
+    plain = run_sweep(spec_of(tmp_path, GRID.replace("chunk_size = 4", "chunk_size = 100")), tmp_path / "plain",
+                      progress=False)
+    assert (plain["hvac_energy_j"] == 0).all()
+    assert "hvac_energy_wh_per_km_mean" not in sweep_report(tmp_path / "plain", figures=False)["tables"]["body.mass_kg"]

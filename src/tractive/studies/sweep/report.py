@@ -11,6 +11,9 @@
   coefficients of consumption and of range on every parameter, ranked, with the R^2 of the linear fit),
   ``mc_tornado.png`` and ``mc_consumption.png`` (histograms).
 
+A sweep whose vehicle ran its HVAC, or that varies the ambient temperature, the cabin or the HVAC,
+reports the HVAC energy per km (``hvac_energy_wh_per_km``) as a third metric in all of these.
+
 The range is the shortcut of :mod:`tractive.chain.range`: the variant's usable battery energy (the base
 vehicle's, scaled with ``battery.capacity_ah``) over its consumption on one cycle. Rows without a
 consumption (no distance) are left out of the statistics.
@@ -23,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from tractive.chain.pack import VARIABLE_CHOICES
 from tractive.errors import InvalidInputError
 from tractive._checks import keyword_hints
 from tractive._checks import check_flag
@@ -40,6 +44,12 @@ REPORT_DIR = "_report"
 HTML_REPORT = "report.html"
 _PERCENTILES = (5, 25, 50, 75, 95)
 _METRICS = ("consumption_wh_per_km", "range_km")
+#: HVAC electrical energy per km [Wh/km], a metric of sweeps of vehicles with a cabin and HVAC.
+HVAC_METRIC = "hvac_energy_wh_per_km"
+#: What each metric is, with its unit, for the axes of the figures.
+_METRIC_LABELS = {"consumption_wh_per_km": "consumption [Wh/km]", "range_km": "range, usable energy / consumption [km]",
+                  HVAC_METRIC: "HVAC energy [Wh/km]"}
+_THERMAL_PREFIXES = ("ambient.temperature_k", "cabin.", "hvac.")
 
 
 def standardised_regression_coefficients(x: pd.DataFrame, y) -> tuple[pd.Series, float]:
@@ -128,8 +138,26 @@ def _save_csv(frame: pd.DataFrame, path: Path, overwrite: bool) -> Path:
 
 
 def _axis(key: str) -> str:
-    """Axis label of a parameter: its key and its unit from the parameter declarations."""
+    """Axis label of a parameter: its key and its unit from the parameter declarations (a choice:
+    its numbers and names)."""
+    if key in VARIABLE_CHOICES:
+        return f"{key} ({', '.join(f'{i} = {c}' for i, c in enumerate(VARIABLE_CHOICES[key]))})"
     return f"{key} [{parameter_unit(key) or '-'}]"
+
+
+def _choice_ticks(ax, key: str, axis: str = "x") -> None:
+    """Ticks of a choice parameter's axis at its numbers, named."""
+    if key in VARIABLE_CHOICES:
+        names = VARIABLE_CHOICES[key]
+        (ax.set_xticks if axis == "x" else ax.set_yticks)(range(len(names)), names)
+
+
+def _metrics(table: pd.DataFrame, params: list[str]) -> tuple[str, ...]:
+    """The metrics of a report: consumption and range, and the HVAC energy per km when the sweep's
+    vehicle ran its HVAC or the design varies the ambient temperature, the cabin or the HVAC."""
+    if HVAC_METRIC in table and ((table[HVAC_METRIC] != 0).any() or any(p.startswith(_THERMAL_PREFIXES) for p in params)):
+        return _METRICS + (HVAC_METRIC,)
+    return _METRICS
 
 
 def _safe(name: str) -> str:
@@ -143,56 +171,70 @@ def _with_range(table: pd.DataFrame, manifest: dict) -> pd.DataFrame:
     with np.errstate(divide="ignore", invalid="ignore"):
         rng = energy * scale / 3.6e3 / table["consumption_wh_per_km"]
     table = table.assign(range_km=np.where(table["consumption_wh_per_km"] > 0, rng, np.nan))
+    if "hvac_energy_j" in table:  # (part files of older versions have no HVAC column)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            per_km = table["hvac_energy_j"] / 3.6e3 / (table["distance_m"] / 1e3)
+        table = table.assign(**{HVAC_METRIC: np.where(table["distance_m"] > 0, per_km, np.nan)})
     return table[np.isfinite(table["consumption_wh_per_km"])]
 
 
-def _grid_tables(table: pd.DataFrame, params: list[str]) -> dict:
-    """Per parameter: per cycle and value, mean, min and max of each metric over the other parameters."""
+def _grid_tables(table: pd.DataFrame, params: list[str], metrics=_METRICS) -> dict:
+    """Per parameter: per cycle and value, mean, min and max of each metric over the other parameters
+    (a choice parameter's number followed by its name, ``hvac.heater_name``)."""
     tables = {}
     for p in params:
-        g = table.groupby(["cycle", p], sort=True)[list(_METRICS)].agg(["mean", "min", "max"])
+        g = table.groupby(["cycle", p], sort=True)[list(metrics)].agg(["mean", "min", "max"])
         g.columns = [f"{m}_{s}" for m, s in g.columns]
-        tables[p] = g.reset_index()
+        g = g.reset_index()
+        if p in VARIABLE_CHOICES:
+            g.insert(2, f"{p}_name", [VARIABLE_CHOICES[p][int(v)] for v in g[p]])
+        tables[p] = g
     return tables
 
 
 def _grid(table: pd.DataFrame, params: list[str], out: Path, figures: bool, overwrite: bool,
           name: str = "sweep") -> tuple[list, dict]:
-    tables = _grid_tables(table, params)
+    metrics = _metrics(table, params)
+    tables = _grid_tables(table, params, metrics)
     files = [_save_csv(g, out / f"grid_{_safe(p)}.csv", overwrite) for p, g in tables.items()]
     if not figures:
         return files, tables
     plt = figure_factory
+    what = "consumption, range and HVAC energy" if HVAC_METRIC in metrics else "consumption and range"
     for p, g in tables.items():
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4), layout="constrained")
+        fig, axes = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 4), layout="constrained")
         for cycle, part in g.groupby("cycle", sort=False):
-            for ax, m in zip(axes, _METRICS):
+            for ax, m in zip(axes, metrics):
                 line, = ax.plot(part[p], part[f"{m}_mean"], marker="o", label=cycle)
                 if len(params) > 1:
                     ax.fill_between(part[p], part[f"{m}_min"], part[f"{m}_max"], color=line.get_color(), alpha=0.15)
-        axes[0].set_ylabel("consumption [Wh/km]")
-        axes[1].set_ylabel("range, usable energy / consumption [km]")
-        for ax in axes:
+        for ax, m in zip(axes, metrics):
+            ax.set_ylabel(_METRIC_LABELS[m])
             ax.set_xlabel(_axis(p))
+            _choice_ticks(ax, p)
             ax.grid(alpha=0.3)
         axes[0].legend(title="cycle (band: min-max over the others)" if len(params) > 1 else "cycle")
-        fig.suptitle(f"{name}: consumption and range against {p}")
+        fig.suptitle(f"{name}: {what} against {p}")
         files.append(_save_fig(fig, out / f"grid_{_safe(p)}.png", overwrite))
     if len(params) >= 2:
         first = table["cycle"].iloc[0]
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), layout="constrained")
-        for ax, m, label in zip(axes, _METRICS, ("consumption [Wh/km]", "range [km]")):
+        fig, axes = plt.subplots(1, len(metrics), figsize=(6 * len(metrics), 4.8), layout="constrained")
+        labels = {"consumption_wh_per_km": "consumption [Wh/km]", "range_km": "range [km]", HVAC_METRIC: "HVAC energy [Wh/km]"}
+        for ax, m in zip(axes, metrics):
+            label = labels[m]
             pivot = table[table["cycle"] == first].pivot_table(index=params[1], columns=params[0], values=m,
                                                                aggfunc="mean")
             mesh = ax.pcolormesh(pivot.columns, pivot.index, pivot.to_numpy(), shading="nearest", cmap="viridis")
-            if min(pivot.shape) >= 2:
+            if min(pivot.shape) >= 2 and not {params[0], params[1]} & set(VARIABLE_CHOICES):  # no levels between choices
                 cs = ax.contour(pivot.columns, pivot.index, pivot.to_numpy(), colors="white", linewidths=0.8)
                 ax.clabel(cs, fmt="%.0f", fontsize=8)
             fig.colorbar(mesh, ax=ax, label=f"{label} on {first}")
             ax.set_xlabel(_axis(params[0]))
             ax.set_ylabel(_axis(params[1]))
+            _choice_ticks(ax, params[0])
+            _choice_ticks(ax, params[1], "y")
             ax.set_title(f"mean {label.split(' [')[0]}")
-        fig.suptitle(f"{name}: consumption and range over {params[0]} and {params[1]} on {first}")
+        fig.suptitle(f"{name}: {what} over {params[0]} and {params[1]} on {first}")
         files.append(_save_fig(fig, out / "grid_heatmap.png", overwrite))
     return files, tables
 
@@ -200,13 +242,14 @@ def _grid(table: pd.DataFrame, params: list[str], out: Path, figures: bool, over
 def _monte_carlo(table: pd.DataFrame, params: list[str], out: Path, figures: bool, overwrite: bool,
                  name: str = "sweep"):
     rows, sens = [], []
+    metrics = _metrics(table, params)
     for cycle, part in table.groupby("cycle", sort=False):
-        for m in _METRICS:
+        for m in metrics:
             v = part[m].dropna().to_numpy()
             row = {"cycle": cycle, "metric": m, "n": v.size, "mean": v.mean(), "std": v.std(ddof=1) if v.size > 1 else 0.0}
             row.update({f"p{q}": float(np.percentile(v, q)) for q in _PERCENTILES})
             rows.append(row)
-        for m in _METRICS:
+        for m in metrics:
             ok = part[m].notna()
             src, r2 = standardised_regression_coefficients(part.loc[ok, params], part.loc[ok, m])
             order = src.abs().sort_values(ascending=False, kind="stable").index
@@ -218,9 +261,10 @@ def _monte_carlo(table: pd.DataFrame, params: list[str], out: Path, figures: boo
     if figures:
         plt = figure_factory
         cycles = list(dict.fromkeys(sensitivity["cycle"]))
-        fig, axes = plt.subplots(len(_METRICS), len(cycles), figsize=(5 * len(cycles), 2 * (0.45 * len(params) + 1.6)),
+        labels = ("consumption", "range", "HVAC energy")
+        fig, axes = plt.subplots(len(metrics), len(cycles), figsize=(5 * len(cycles), len(metrics) * (0.45 * len(params) + 1.6)),
                                  layout="constrained", squeeze=False)
-        for row, (m, label) in enumerate(zip(_METRICS, ("consumption", "range"))):
+        for row, (m, label) in enumerate(zip(metrics, labels)):
             for ax, cycle in zip(axes[row], cycles):
                 s = sensitivity[(sensitivity["cycle"] == cycle) & (sensitivity["metric"] == m)]
                 s = s.sort_values("rank", ascending=False)
