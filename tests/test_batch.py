@@ -251,3 +251,17 @@ def test_an_offset_beside_a_start_temperature_is_refused_as_the_vehicle_refuses_
                                      f"{section}.initial_temperature_k = 290 K sets")
     zero = simulate_batch(base, load_cycle("udds"), {key: [0.0]}).table  # the vehicle's own value is taken
     assert zero["battery_terminal_energy_j"][0] == simulate(base, load_cycle("udds")).summary["battery_terminal_energy_j"]
+
+
+def test_a_density_is_not_varied_beside_a_pressure_as_the_vehicle_refuses_it():
+    """A base with temperature_k and pressure_pa takes its density from them: Vehicle.replace refuses
+    a density beside them, and so does the batch (it held each varied density instead)."""
+    base = BOLT.replace(**{"ambient.temperature_k": 266.15, "ambient.pressure_pa": 90000.0})
+    with pytest.raises(InvalidInputError, match="not both"):
+        base.replace(**{"ambient.air_density_kg_per_m3": 1.3})
+    with pytest.raises(InvalidInputError, match=r"^ambient.air_density_kg_per_m3 cannot be varied for a base vehicle "
+                                                r"that gives ambient.pressure_pa = 90000 Pa"):
+        simulate_batch(base, load_cycle("udds"), {"ambient.air_density_kg_per_m3": [1.1, 1.3]})
+    held = simulate_batch(BOLT, load_cycle("udds"), {"ambient.air_density_kg_per_m3": [1.3]}).table  # no pressure: held
+    assert held["battery_terminal_energy_j"][0] == simulate(
+        BOLT.replace(**{"ambient.air_density_kg_per_m3": 1.3}), load_cycle("udds")).summary["battery_terminal_energy_j"]

@@ -574,6 +574,11 @@ def _checked_fields(base: Vehicle, variations: dict, n: int, number=lambda i: i)
         if "ambient.air_density_kg_per_m3" in variations:
             raise InvalidInputError("vary ambient.air_density_kg_per_m3 or ambient.temperature_k, not both")
     elif "ambient.air_density_kg_per_m3" in out:
+        if base.ambient.pressure_pa is not None:  # refused by Vehicle too: the density follows from both
+            raise InvalidInputError(f"ambient.air_density_kg_per_m3 cannot be varied for a base vehicle that gives "
+                                    f"ambient.pressure_pa = {base.ambient.pressure_pa:g} Pa (its density follows from "
+                                    "temperature and pressure); vary ambient.temperature_k, or use a base without "
+                                    "pressure_pa")
         out["ambient.density_given"] = np.ones(n)  # a density given is held, as in a vehicle file
     fields = FieldArrays.of([base]).with_variations(out, n)
     _check_thermal_rules(base, fields, number)
