@@ -264,3 +264,14 @@ def test_a_density_is_not_varied_beside_a_pressure_as_the_vehicle_refuses_it():
     held = simulate_batch(BOLT, load_cycle("udds"), {"ambient.air_density_kg_per_m3": [1.3]}).table  # no pressure: held
     assert held["battery_terminal_energy_j"][0] == simulate(
         BOLT.replace(**{"ambient.air_density_kg_per_m3": 1.3}), load_cycle("udds")).summary["battery_terminal_energy_j"]
+
+
+def test_batch_columns_are_the_columns_a_batch_table_has():
+    """BATCH_COLUMNS names the summary columns of a batch table: every one of them is there (it listed a
+    soc_start that no table had)."""
+    from tractive.chain.batch import BATCH_COLUMNS
+    from tractive.vehicle.params import with_thermal_defaults
+
+    for base in (BOLT, with_thermal_defaults(BOLT)[0]):
+        table = simulate_batch(base, load_cycle("udds"), {"body.mass_kg": [1600.0, 1700.0]}).table
+        assert set(BATCH_COLUMNS) <= set(table.columns), set(BATCH_COLUMNS) - set(table.columns)

@@ -30,7 +30,7 @@ BATCH_COLUMNS = (
     "distance_m", "duration_s", "consumption_wh_per_km", "battery_terminal_energy_j", "battery_chemical_energy_j",
     "battery_internal_loss_j", "wheel_energy_positive_j", "wheel_energy_negative_j", "regen_energy_j",
     "friction_brake_energy_j", "aux_energy_j", "motor_loss_j", "transmission_loss_j", "converter_loss_j",
-    "energy_balance_residual_j", "soc_start", "soc_end", "soc_min_reached", "trace_miss_s",
+    "energy_balance_residual_j", "soc_end", "soc_min_reached", "trace_miss_s",
     "limited_steps_in_cycle", "battery_out_of_charge_at_s", "status", "hvac_energy_j", "pack_heater_energy_j",
 )
 
