@@ -920,3 +920,23 @@ def test_the_report_of_a_thermal_sweep_holds_the_hvac_energy_and_names_the_heate
                       progress=False)
     assert (plain["hvac_energy_j"] == 0).all()
     assert "hvac_energy_wh_per_km_mean" not in sweep_report(tmp_path / "plain", figures=False)["tables"]["body.mass_kg"]
+
+
+def test_the_html_report_of_a_thermal_sweep_shows_the_hvac_energy(tmp_path):
+    """tractive report FOLDER of a sweep: the HVAC energy per km beside consumption and range where the
+    sweep runs its HVAC (it showed consumption and range only), with the grid's mean of each value."""
+    pytest.importorskip("plotly")
+    from tractive.output.report import read_report_data
+    from tractive.studies.sweep.report import sweep_html_report
+
+    thermal_files(tmp_path)
+    table = run_sweep(read_sweep_spec(write(tmp_path, THERMAL_GRID)), tmp_path / "grid", progress=False, workers=1)
+    data = read_report_data(sweep_html_report(tmp_path / "grid").read_text())
+    assert list(data["metrics"]) == ["consumption_wh_per_km", "range_km", "hvac_energy_wh_per_km"]
+    for cycle, part in table.groupby("cycle"):
+        per_km = part["hvac_energy_j"] / 3600.0 / (part["distance_m"] / 1000.0)
+        got = data["metrics"]["hvac_energy_wh_per_km"][cycle]
+        assert got["min"] == pytest.approx(per_km.min(), rel=1e-9) and got["max"] == pytest.approx(per_km.max(), rel=1e-9)
+    run_sweep(spec_of(tmp_path, GRID.replace("chunk_size = 4", "chunk_size = 100")), tmp_path / "plain", progress=False)
+    plain = read_report_data(sweep_html_report(tmp_path / "plain").read_text())
+    assert list(plain["metrics"]) == ["consumption_wh_per_km", "range_km"]  # no HVAC: as before

@@ -877,12 +877,19 @@ def _axis_label(key: str, units: dict) -> str:
     return f"{key} [{unit or '-'}]"
 
 
-_METRIC_LABELS = {"consumption_wh_per_km": "consumption [Wh/km]", "range_km": "range, usable energy / consumption [km]"}
+_METRIC_LABELS = {"consumption_wh_per_km": "consumption [Wh/km]", "range_km": "range, usable energy / consumption [km]",
+                  "hvac_energy_wh_per_km": "HVAC energy [Wh/km]"}
+
+
+def _metric_names(metrics) -> str:
+    names = [_METRIC_LABELS[m].split(" [")[0].split(",")[0] for m in metrics]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
 
 
 @keyword_hints
 def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | None = None,
-               aggregates: dict | None = None, max_rows: int = 500, overwrite: bool = False) -> str:
+               aggregates: dict | None = None, max_rows: int = 500, overwrite: bool = False,
+               metrics=("consumption_wh_per_km", "range_km")) -> str:
     """The report of a parameter sweep.
 
     Parameters
@@ -898,6 +905,9 @@ def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | 
         ``{parameter: DataFrame}`` of a grid (per cycle and value: mean, min and max of each metric).
     max_rows
         Rows of the table shown in the page (the first ones, by variant).
+    metrics
+        The columns shown against the parameters: consumption and range, and
+        ``hvac_energy_wh_per_km`` for a sweep that runs its HVAC (those of the table among them).
     """
     go, make_subplots = _plotly()
     units = dict(units or {})
@@ -912,7 +922,12 @@ def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | 
                  f"{'grid' if kind == 'grid' else 'Monte Carlo'} sweep of {manifest.get('n_variants')} variants")
     page.section("Sweep and provenance", _kv_table([("description", spec.get("description", ""))]
                                                     + list(prov.items())))
-    metrics = [m for m in _METRIC_LABELS if m in table]
+    unknown = [m for m in metrics if m not in _METRIC_LABELS]
+    if unknown:
+        raise InvalidInputError(f"unknown sweep metric {unknown[0]!r}; allowed: {', '.join(_METRIC_LABELS)}")
+    metrics = [m for m in metrics if m in table]
+    # the colour bars of the heatmaps, each at the right of its own plot
+    bar_x = {col: (col - 0.1) / len(metrics) if col < len(metrics) else 1.0 for col in range(1, len(metrics) + 1)}
     cycles = list(dict.fromkeys(table["cycle"])) if len(table) else []
     if kind == "grid" and aggregates:
         for p, g in aggregates.items():
@@ -936,7 +951,7 @@ def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | 
                     fig.update_xaxes(title_text=_axis_label(p, units), row=1, col=col)
                     fig.update_yaxes(title_text=_METRIC_LABELS[m], row=1, col=col)
             band = " (band: min to max over the other parameters)" if len(params) > 1 else ""
-            fig.update_layout(title=f"{name}: consumption and range against {p}{band}", template="plotly_white")
+            fig.update_layout(title=f"{name}: {_metric_names(metrics)} against {p}{band}", template="plotly_white")
             page.figure(f"Against {p}", fig, height=460)
         if len(params) >= 2 and cycles:
             first = cycles[0]
@@ -947,11 +962,11 @@ def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | 
                 fig.add_trace(go.Heatmap(x=pivot.columns.to_numpy(dtype=float), y=pivot.index.to_numpy(dtype=float),
                                          z=pivot.to_numpy(dtype=float), colorscale="Viridis",
                                          colorbar={"title": {"text": _METRIC_LABELS[m].split(" [")[0]},
-                                                   "x": 0.44 if col == 1 else 1.0},
+                                                   "x": bar_x[col]},
                                          name=m), row=1, col=col)
                 fig.update_xaxes(title_text=_axis_label(params[0], units), row=1, col=col)
                 fig.update_yaxes(title_text=_axis_label(params[1], units), row=1, col=col)
-            fig.update_layout(title=f"{name}: mean consumption (left) and range (right) on {first}",
+            fig.update_layout(title=f"{name}: mean {_metric_names(metrics)} (left to right) on {first}",
                               template="plotly_white")
             page.figure("Over the first two parameters", fig, height=520)
     else:
@@ -967,7 +982,7 @@ def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | 
                                              name=cycle, legendgroup=cycle, showlegend=col == 1), row=1, col=col)
                     fig.update_xaxes(title_text=_axis_label(p, units), row=1, col=col)
                     fig.update_yaxes(title_text=_METRIC_LABELS[m], row=1, col=col)
-            fig.update_layout(title=f"{name}: consumption and range against {p} (each point a variant)",
+            fig.update_layout(title=f"{name}: {_metric_names(metrics)} against {p} (each point a variant)",
                               template="plotly_white")
             page.figure(f"Against {p}", fig, height=440)
         hist = go.Figure()

@@ -338,7 +338,8 @@ def sweep_html_report(out_dir, path=None, *, overwrite: bool = False) -> Path:
     """Write the interactive HTML report of the sweep in ``out_dir`` (default file:
     ``out_dir/_report/report.html``); returns its path.
 
-    The page holds the consumption and range against every parameter (per cycle; for a grid the
+    The page holds the consumption and range (and the HVAC energy per km of a sweep that runs its
+    HVAC, as :func:`sweep_report`) against every parameter (per cycle; for a grid the
     mean and the min-max band over the other parameters, and a heatmap over the first two), for a
     Monte Carlo design every variant as a point and the distribution of the consumption, and the
     first rows of the table; axes carry the parameters' units. Needs the ``report`` extra (plotly).
@@ -353,9 +354,10 @@ def sweep_html_report(out_dir, path=None, *, overwrite: bool = False) -> Path:
     data = _with_range(table, manifest)
     if data.empty:
         raise InvalidInputError(f"{folder}: no variant has a consumption (every row lacks distance)")
-    aggregates = _grid_tables(data, params) if "grid" in manifest["spec"] else None
+    metrics = _metrics(data, params)
+    aggregates = _grid_tables(data, params, metrics) if "grid" in manifest["spec"] else None
     if path is None:
         path = prepare_output_dir(folder / REPORT_DIR, [HTML_REPORT], overwrite=overwrite, link_ok=False) / HTML_REPORT
     units = {k: v for k, v in parameter_units().items() if k in params}
-    sweep_page(data, manifest, path, units=units, aggregates=aggregates, overwrite=overwrite)
+    sweep_page(data, manifest, path, units=units, aggregates=aggregates, overwrite=overwrite, metrics=metrics)
     return Path(path)
