@@ -72,7 +72,9 @@ def _plotly():
 def cycle_sha256(name: str, time_s, speed_m_per_s, grade_rad) -> str:
     """SHA-256 of a cycle: its name (UTF-8), then time, speed and grade as little-endian float64.
 
-    The same digest as the ``cycles_hash`` of a one-cycle sweep manifest.
+    The same digest as the ``cycles_hash`` of a one-cycle sweep manifest whose cycle has no
+    ambient temperature column (a sweep's hash holds that column too, so that a changed temperature
+    is not taken for the same cycle).
     """
     h = hashlib.sha256()
     h.update(str(name).encode())
