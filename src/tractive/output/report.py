@@ -42,7 +42,7 @@ from tractive.units import ZERO_CELSIUS_K
 __all__ = ["run_report", "comparison_report", "measured_report", "range_report", "sweep_page", "ledger_flows",
            "cycle_sha256", "vehicle_sha256", "provenance", "read_report_data", "read_report_figures",
            "decode_arrays", "display_unit", "stride_for", "MAX_POINTS", "RESIDUAL_SHOWN",
-           "REPORT_KINDS"]
+           "REPORT_KINDS", "SWEEP_METRIC_LABELS"]
 
 #: Most samples a trace of a time series holds; longer runs are shown every ``stride``-th sample.
 MAX_POINTS = 20_000
@@ -879,8 +879,11 @@ def _axis_label(key: str, units: dict) -> str:
     return f"{key} [{unit or '-'}]"
 
 
-_METRIC_LABELS = {"consumption_wh_per_km": "consumption [Wh/km]", "range_km": "range, usable energy / consumption [km]",
-                  "hvac_energy_wh_per_km": "HVAC energy [Wh/km]"}
+#: The metrics of a sweep's report, with what each is and its unit (the axes of its figures and pages).
+SWEEP_METRIC_LABELS = {"consumption_wh_per_km": "consumption [Wh/km]",
+                       "range_km": "range, usable energy / consumption [km]",
+                       "hvac_energy_wh_per_km": "HVAC energy [Wh/km]"}
+_METRIC_LABELS = SWEEP_METRIC_LABELS
 
 
 def _metric_names(metrics) -> str:

@@ -33,6 +33,7 @@ from tractive._checks import check_flag
 from tractive._files import as_path, atomic_write, prepare_output_dir
 from tractive.output.figures.common import figures as figure_factory
 from tractive.output.figures.common import save_png
+from tractive.output.report import SWEEP_METRIC_LABELS
 from tractive.studies.sweep.run import read_manifest, read_sweep_table
 from tractive.vehicle.schema import parameter_unit, parameter_units
 
@@ -46,9 +47,8 @@ _PERCENTILES = (5, 25, 50, 75, 95)
 _METRICS = ("consumption_wh_per_km", "range_km")
 #: HVAC electrical energy per km [Wh/km], a metric of sweeps of vehicles with a cabin and HVAC.
 HVAC_METRIC = "hvac_energy_wh_per_km"
-#: What each metric is, with its unit, for the axes of the figures.
-_METRIC_LABELS = {"consumption_wh_per_km": "consumption [Wh/km]", "range_km": "range, usable energy / consumption [km]",
-                  HVAC_METRIC: "HVAC energy [Wh/km]"}
+#: What each metric is, with its unit, for the axes of the figures (the HTML report's too).
+_METRIC_LABELS = SWEEP_METRIC_LABELS
 _THERMAL_PREFIXES = ("ambient.temperature_k", "cabin.", "hvac.")
 
 
