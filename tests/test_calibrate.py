@@ -201,6 +201,10 @@ def test_constant_speed_runs_cannot_determine_the_mass(true_vehicle):
     assert exc.value.parameters == ("body.mass_kg", "regen.max_fraction", "regen.max_deceleration_m_per_s2",
                                     "regen.fade_speed_m_per_s")
     assert isinstance(exc.value, InvalidInputError)
+    import pickle
+
+    again = pickle.loads(pickle.dumps(exc.value))  # as it comes back from a worker process
+    assert again.parameters == exc.value.parameters and str(again) == str(exc.value)
     # without mass and regeneration share the same runs do determine the road load
     cal = calibrate(runs, true_vehicle.replace(**{"road_load.a_n": 150.0}), parameters=["a", "c"])
     assert cal.report["parameters"]["road_load.a_n"]["value"] == pytest.approx(180.0, rel=0.05)

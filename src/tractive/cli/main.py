@@ -863,6 +863,12 @@ def _prior_args(items, no_prior: bool = False) -> dict | None:
     return key_numbers(items, "--prior", "c=0.05") or None
 
 
+#: validate's options that depend on the mode (all presets, one preset, measured runs): parameter -> flag.
+_VALIDATE_FLAGS = {"out": "--out", "current_sign": "--current-sign", "window_s": "--window", "repair": "--repair",
+                   "grade_smoothing_m": "--grade-smoothing-m", "ambient_c": "--ambient-temperature",
+                   "settings": "--set", "html": "--html", "force": "--force"}
+
+
 @cli.command("validate")
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for the report: validation.csv/.json/.png and consumption.csv, or with --measured "
@@ -893,11 +899,9 @@ def validate_cmd(out, vehicle, measured, more_measured, current_sign, window_s, 
     predict measured runs with one vehicle and report the errors."""
     measured = _measured_args(measured, more_measured, required=False)
     ctx = click.get_current_context()
-    given = [f"--{name.replace('_', '-')}" for name in ("out", "current_sign", "window_s", "repair", "grade_smoothing_m",
-                                                         "ambient_c", "settings", "html", "force")
+    # the options given on the command line, by the name they are given with
+    shown = [flag for name, flag in _VALIDATE_FLAGS.items()
              if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
-    shown = [g.replace("--window-s", "--window").replace("--ambient-c", "--ambient-temperature")
-             .replace("--settings", "--set") for g in given]
     if vehicle is not None and not measured:
         # one preset against its EPA reference
         from tractive.cli.studies import validate_preset_cli

@@ -883,11 +883,10 @@ def _axis_label(key: str, units: dict) -> str:
 SWEEP_METRIC_LABELS = {"consumption_wh_per_km": "consumption [Wh/km]",
                        "range_km": "range, usable energy / consumption [km]",
                        "hvac_energy_wh_per_km": "HVAC energy [Wh/km]"}
-_METRIC_LABELS = SWEEP_METRIC_LABELS
 
 
 def _metric_names(metrics) -> str:
-    names = [_METRIC_LABELS[m].split(" [")[0].split(",")[0] for m in metrics]
+    names = [SWEEP_METRIC_LABELS[m].split(" [")[0].split(",")[0] for m in metrics]
     return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
 
 
@@ -927,9 +926,9 @@ def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | 
                  f"{'grid' if kind == 'grid' else 'Monte Carlo'} sweep of {manifest.get('n_variants')} variants")
     page.section("Sweep and provenance", _kv_table([("description", spec.get("description", ""))]
                                                     + list(prov.items())))
-    unknown = [m for m in metrics if m not in _METRIC_LABELS]
+    unknown = [m for m in metrics if m not in SWEEP_METRIC_LABELS]
     if unknown:
-        raise InvalidInputError(f"unknown sweep metric {unknown[0]!r}; allowed: {', '.join(_METRIC_LABELS)}")
+        raise InvalidInputError(f"unknown sweep metric {unknown[0]!r}; allowed: {', '.join(SWEEP_METRIC_LABELS)}")
     metrics = [m for m in metrics if m in table]
     # the colour bars of the heatmaps, each at the right of its own plot
     bar_x = {col: (col - 0.1) / len(metrics) if col < len(metrics) else 1.0 for col in range(1, len(metrics) + 1)}
@@ -954,7 +953,7 @@ def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | 
                                              showlegend=col == 1, meta={"parameter": p, "metric": m, "cycle": cycle}),
                                   row=1, col=col)
                     fig.update_xaxes(title_text=_axis_label(p, units), row=1, col=col)
-                    fig.update_yaxes(title_text=_METRIC_LABELS[m], row=1, col=col)
+                    fig.update_yaxes(title_text=SWEEP_METRIC_LABELS[m], row=1, col=col)
             band = " (band: min to max over the other parameters)" if len(params) > 1 else ""
             fig.update_layout(title=f"{name}: {_metric_names(metrics)} against {p}{band}", template="plotly_white")
             page.figure(f"Against {p}", fig, height=460)
@@ -966,7 +965,7 @@ def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | 
                                                                    aggfunc="mean")
                 fig.add_trace(go.Heatmap(x=pivot.columns.to_numpy(dtype=float), y=pivot.index.to_numpy(dtype=float),
                                          z=pivot.to_numpy(dtype=float), colorscale="Viridis",
-                                         colorbar={"title": {"text": _METRIC_LABELS[m].split(" [")[0]},
+                                         colorbar={"title": {"text": SWEEP_METRIC_LABELS[m].split(" [")[0]},
                                                    "x": bar_x[col]},
                                          name=m), row=1, col=col)
                 fig.update_xaxes(title_text=_axis_label(params[0], units), row=1, col=col)
@@ -986,7 +985,7 @@ def sweep_page(table: pd.DataFrame, manifest: dict, path=None, *, units: dict | 
                                                                      "opacity": 0.5},
                                              name=cycle, legendgroup=cycle, showlegend=col == 1), row=1, col=col)
                     fig.update_xaxes(title_text=_axis_label(p, units), row=1, col=col)
-                    fig.update_yaxes(title_text=_METRIC_LABELS[m], row=1, col=col)
+                    fig.update_yaxes(title_text=SWEEP_METRIC_LABELS[m], row=1, col=col)
             fig.update_layout(title=f"{name}: {_metric_names(metrics)} against {p} (each point a variant)",
                               template="plotly_white")
             page.figure(f"Against {p}", fig, height=440)

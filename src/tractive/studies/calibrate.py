@@ -250,6 +250,9 @@ class UndeterminedParametersError(InvalidInputError):
         super().__init__(message)
         self.parameters = tuple(parameters)
 
+    def __reduce__(self):  # pickled with its keys (to and from worker processes)
+        return type(self), (str(self), self.parameters)
+
 
 def resolve_parameters(parameters) -> tuple[str, ...]:
     """Keys of :data:`PARAMETERS` from keys or aliases (a sequence, or one string separated by commas or

@@ -47,8 +47,6 @@ _PERCENTILES = (5, 25, 50, 75, 95)
 _METRICS = ("consumption_wh_per_km", "range_km")
 #: HVAC electrical energy per km [Wh/km], a metric of sweeps of vehicles with a cabin and HVAC.
 HVAC_METRIC = "hvac_energy_wh_per_km"
-#: What each metric is, with its unit, for the axes of the figures (the HTML report's too).
-_METRIC_LABELS = SWEEP_METRIC_LABELS
 _THERMAL_PREFIXES = ("ambient.temperature_k", "cabin.", "hvac.")
 
 
@@ -209,7 +207,7 @@ def _grid(table: pd.DataFrame, params: list[str], out: Path, figures: bool, over
                 if len(params) > 1:
                     ax.fill_between(part[p], part[f"{m}_min"], part[f"{m}_max"], color=line.get_color(), alpha=0.15)
         for ax, m in zip(axes, metrics):
-            ax.set_ylabel(_METRIC_LABELS[m])
+            ax.set_ylabel(SWEEP_METRIC_LABELS[m])
             ax.set_xlabel(_axis(p))
             _choice_ticks(ax, p)
             ax.grid(alpha=0.3)
